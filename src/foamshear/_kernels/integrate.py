@@ -1,0 +1,143 @@
+"""Time-stepping loops: Gear 5-value predictor–corrector and velocity Verlet.
+
+Both advance only the interior bubbles; wall bubbles are placed rigidly from the drive at every
+step.  Gear works with scaled derivatives r_n = (dtⁿ/n!) dⁿr/dtⁿ (Allen & Tildesley, *Computer
+Simulation of Liquids*, §3.2 and appendix E): predictor by the Pascal triangle, one force
+evaluation at the predicted positions and velocities, corrector r_n ← r_n^p + c_n Δ with
+Δ = (dt²/2) a − r_2^p and, for velocity-dependent forces, (c0..c4) = (19/90, 3/4, 1, 1/2, 1/12).
+Velocity Verlet is the scheme of LAMMPS' ``fix nve``: the damping sees the half-step velocity.
+"""
+
+import numpy as np
+from numba import njit
+
+from .forces import compute_forces
+from .neighbors import build_pairs, max_displacement2
+
+OSCILLATORY = 0
+STEADY = 1
+FIXED = 2
+
+# Gear corrector coefficients, 5 values, second-order ODE with velocity-dependent forces.
+G5_C0 = 19.0 / 90.0
+G5_C1 = 3.0 / 4.0
+G5_C3 = 1.0 / 2.0
+G5_C4 = 1.0 / 12.0
+
+
+@njit(cache=True, inline="always")
+def drive(kind, p0, p1, t):
+    """Position and velocity of the top wall at time t.
+
+    ``OSCILLATORY``: x_b = p0 sin(p1 t) (p0 = A, p1 = ω); ``STEADY``: x_b = p0 t (p0 = L_y γ̇);
+    ``FIXED``: the wall does not move.
+    """
+    if kind == OSCILLATORY:
+        return p0 * np.sin(p1 * t), p0 * p1 * np.cos(p1 * t)
+    if kind == STEADY:
+        return p0 * t, p0
+    return 0.0, 0.0
+
+
+@njit(cache=True)
+def place_walls(pos, vel, pos0, top, bottom, xb, vb):
+    """Move the top wall rigidly to x0 + x_b, with velocity (v_b, 0); the bottom wall rests."""
+    for k in range(top.shape[0]):
+        i = top[k]
+        pos[i, 0] = pos0[i, 0] + xb
+        pos[i, 1] = pos0[i, 1]
+        vel[i, 0] = vb
+        vel[i, 1] = 0.0
+    for k in range(bottom.shape[0]):
+        i = bottom[k]
+        pos[i, 0] = pos0[i, 0]
+        pos[i, 1] = pos0[i, 1]
+        vel[i, 0] = 0.0
+        vel[i, 1] = 0.0
+
+
+@njit(cache=True)
+def _account(acc, obs, dt):
+    """Trapezoidal integration of wall work and dissipation; acc = [W, D, P_w, P_d, nrebuild]."""
+    acc[0] += 0.5 * dt * (acc[2] + obs[7])
+    acc[1] += 0.5 * dt * (acc[3] + obs[2])
+    acc[2] = obs[7]
+    acc[3] = obs[2]
+
+
+@njit(cache=True)
+def advance_gear5(
+    r0, r1, r2, r3, r4, vel, force, pos0, diam, roles, interior, top, bottom,
+    pi, pj, ref, lx, ly, rc, skin, b, law, mass, kind, p0, p1, dt, step0, nsteps, acc, obs,
+):  # fmt: skip
+    """Advance ``nsteps`` Gear-5 steps from step index ``step0`` (t = step·dt).
+
+    ``r0`` holds positions (all bubbles), ``r1..r4`` the scaled derivatives of the interior,
+    ``vel`` the velocities.  Returns the (possibly rebuilt) pair list.
+    """
+    half_skin2 = 0.25 * skin * skin
+    h = 0.5 * dt * dt / mass
+    inv_dt = 1.0 / dt
+    for s in range(nsteps):
+        t = (step0 + s + 1) * dt
+        for k in range(interior.shape[0]):
+            i = interior[k]
+            for a in range(2):
+                x1 = r1[i, a]
+                x2 = r2[i, a]
+                x3 = r3[i, a]
+                x4 = r4[i, a]
+                r0[i, a] += x1 + x2 + x3 + x4
+                r1[i, a] = x1 + 2.0 * x2 + 3.0 * x3 + 4.0 * x4
+                r2[i, a] = x2 + 3.0 * x3 + 6.0 * x4
+                r3[i, a] = x3 + 4.0 * x4
+                vel[i, a] = r1[i, a] * inv_dt
+        xb, vb = drive(kind, p0, p1, t)
+        place_walls(r0, vel, pos0, top, bottom, xb, vb)
+        if max_displacement2(r0, ref, lx) > half_skin2:
+            pi, pj = build_pairs(r0, roles, lx, 0.0, rc, True)
+            ref[:, :] = r0
+            acc[4] += 1.0
+        compute_forces(r0, vel, diam, roles, pi, pj, lx, 0.0, ly, b, law, vb, force, obs)
+        for k in range(interior.shape[0]):
+            i = interior[k]
+            for a in range(2):
+                corr = h * force[i, a] - r2[i, a]
+                r0[i, a] += G5_C0 * corr
+                r1[i, a] += G5_C1 * corr
+                r2[i, a] += corr
+                r3[i, a] += G5_C3 * corr
+                r4[i, a] += G5_C4 * corr
+                vel[i, a] = r1[i, a] * inv_dt
+        _account(acc, obs, dt)
+    return pi, pj
+
+
+@njit(cache=True)
+def advance_verlet(
+    pos, vel, force, pos0, diam, roles, interior, top, bottom,
+    pi, pj, ref, lx, ly, rc, skin, b, law, mass, kind, p0, p1, dt, step0, nsteps, acc, obs,
+):  # fmt: skip
+    """Advance ``nsteps`` velocity-Verlet steps (``force`` holds the last evaluation)."""
+    half_skin2 = 0.25 * skin * skin
+    hdt = 0.5 * dt / mass
+    for s in range(nsteps):
+        t = (step0 + s + 1) * dt
+        for k in range(interior.shape[0]):
+            i = interior[k]
+            for a in range(2):
+                vel[i, a] += hdt * force[i, a]
+                pos[i, a] += dt * vel[i, a]
+        xb, vb = drive(kind, p0, p1, t)
+        place_walls(pos, vel, pos0, top, bottom, xb, vb)
+        if max_displacement2(pos, ref, lx) > half_skin2:
+            pi, pj = build_pairs(pos, roles, lx, 0.0, rc, True)
+            ref[:, :] = pos
+            acc[4] += 1.0
+        compute_forces(pos, vel, diam, roles, pi, pj, lx, 0.0, ly, b, law, vb, force, obs)
+        for k in range(interior.shape[0]):
+            i = interior[k]
+            for a in range(2):
+                vel[i, a] += hdt * force[i, a]
+        _account(acc, obs, dt)
+    return pi, pj

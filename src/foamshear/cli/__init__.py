@@ -1,0 +1,19 @@
+"""The ``foamshear`` command line.  Each area registers its own sub-application here."""
+
+from __future__ import annotations
+
+import typer
+
+app = typer.Typer(
+    name="foamshear",
+    help="Rheology of 2D model foams under oscillatory planar shear.",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+)
+
+# --- registration of the areas (one line each) ---
+
+
+def main() -> None:
+    """Entry point of the console script."""
+    app()

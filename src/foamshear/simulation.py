@@ -1,0 +1,828 @@
+"""Boundary-driven shear of the bubble model: oscillatory and steady runs.
+
+``simulate_oscillatory`` and ``simulate_steady`` take a :class:`~foamshear.packing.Packing`,
+integrate the interior bubbles with the Gear 5-value predictor–corrector (default) or velocity
+Verlet while the top wall follows the protocol, sample the observables of ARCHITECTURE.md and
+return a :class:`Run`.  The time loop is compiled (``foamshear._kernels``); Python only steps
+from one sample to the next.
+
+Reproducibility: the Verlet list is rebuilt at every cycle (or checkpoint) boundary whether or not
+a checkpoint is written, so a run resumed from its last checkpoint is bit-identical to an
+uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import time as _time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+from numpy.typing import NDArray
+
+from foamshear import __version__
+from foamshear._kernels.forces import compute_forces, pair_stress
+from foamshear._kernels.integrate import advance_gear5, advance_verlet, place_walls
+from foamshear._kernels.neighbors import build_pairs
+from foamshear._kernels.sampling import bin_stats, deepest_overlap
+from foamshear.integrators import INTEGRATORS, network_rates, stable_dt
+from foamshear.observables import Bins, count_t1_events, make_bins
+from foamshear.packing import BOTTOM, INTERIOR, TOP, Packing
+from foamshear.potentials import damping_law_code
+from foamshear.protocols import Oscillatory, Protocol, Steady
+
+__all__ = [
+    "Run",
+    "SimulationError",
+    "simulate_oscillatory",
+    "simulate_steady",
+]
+
+#: Verlet-list skin [σ].
+SKIN = 0.4
+#: Default step as a fraction of the stability limit.
+DT_SAFETY = 0.8
+#: A run whose deepest overlap falls below this r/σ_ij has blown up.
+BLOWUP_OVERLAP = 0.5
+
+ProgressCallback = Callable[[int, int], None]
+
+
+class SimulationError(RuntimeError):
+    """A run that blew up (NaN or runaway overlap); the last checkpoint is kept."""
+
+
+def _check_positive(name: str, value: float, unit: str) -> float:
+    value = float(value)
+    if not (value > 0 and math.isfinite(value)):
+        raise ValueError(f"{name}={value} must be > 0 ({unit})")
+    return value
+
+
+# ------------------------------------------------------------------------------------------------
+# The mutable state of a run
+# ------------------------------------------------------------------------------------------------
+@dataclass
+class _Engine:
+    """Positions, velocities, integrator history and pair list of one run."""
+
+    packing: Packing
+    protocol: Protocol
+    damping: float
+    law: int
+    mass: float
+    integrator: str
+    dt: float
+    pos0: NDArray[np.float64] = field(init=False)
+    pos: NDArray[np.float64] = field(init=False)
+    vel: NDArray[np.float64] = field(init=False)
+    force: NDArray[np.float64] = field(init=False)
+    r1: NDArray[np.float64] = field(init=False)
+    r2: NDArray[np.float64] = field(init=False)
+    r3: NDArray[np.float64] = field(init=False)
+    r4: NDArray[np.float64] = field(init=False)
+    step: int = 0
+    acc: NDArray[np.float64] = field(init=False)
+
+    def __post_init__(self) -> None:
+        p = self.packing
+        self.diam = np.ascontiguousarray(p.diameters)
+        self.roles = np.ascontiguousarray(p.roles)
+        self.interior = np.flatnonzero(p.roles == INTERIOR).astype(np.int64)
+        self.top = np.flatnonzero(p.roles == TOP).astype(np.int64)
+        self.bottom = np.flatnonzero(p.roles == BOTTOM).astype(np.int64)
+        self.lx, self.ly = p.box
+        self.rc = float(self.diam.max()) + SKIN
+        self.kind, self.p0, self.p1 = self.protocol.kernel_params()
+        self.pos0 = np.array(p.positions, dtype=np.float64)
+        self.pos = self.pos0.copy()
+        self.vel = np.zeros_like(self.pos)
+        self.force = np.zeros_like(self.pos)
+        self.r1 = np.zeros_like(self.pos)
+        self.r2 = np.zeros_like(self.pos)
+        self.r3 = np.zeros_like(self.pos)
+        self.r4 = np.zeros_like(self.pos)
+        self.acc = np.zeros(5)
+        self.obs = np.zeros(8)
+        self._scratch_force = np.zeros_like(self.pos)
+        self._stress = np.zeros((3, 2, 2))
+        self._place_walls()
+        self.rebuild()
+        self._evaluate(self.force)
+        self.acc[2] = self.obs[7]
+        self.acc[3] = self.obs[2]
+        # Gear history: r1 = dt v, r2 = dt²/2 a, higher derivatives zero at t = 0
+        self.r2[:] = 0.5 * self.dt**2 * self.force / self.mass
+        self.r2[self.roles != INTERIOR] = 0.0
+
+    @property
+    def time(self) -> float:
+        return self.step * self.dt
+
+    def _place_walls(self) -> None:
+        xb = float(self.protocol(self.time))
+        vb = float(self.protocol.velocity(self.time))
+        place_walls(self.pos, self.vel, self.pos0, self.top, self.bottom, xb, vb)
+
+    def rebuild(self) -> None:
+        self.pi, self.pj = build_pairs(self.pos, self.roles, self.lx, 0.0, self.rc, True)
+        self.ref = self.pos.copy()
+
+    def _evaluate(self, force: NDArray[np.float64]) -> None:
+        vb = float(self.protocol.velocity(self.time))
+        compute_forces(
+            self.pos, self.vel, self.diam, self.roles, self.pi, self.pj, self.lx, 0.0, self.ly,
+            self.damping, self.law, vb, force, self.obs,
+        )  # fmt: skip
+
+    def advance(self, nsteps: int) -> None:
+        if nsteps <= 0:
+            return
+        if self.integrator == "gear":
+            self.pi, self.pj = advance_gear5(
+                self.pos, self.r1, self.r2, self.r3, self.r4, self.vel, self.force, self.pos0,
+                self.diam, self.roles, self.interior, self.top, self.bottom, self.pi, self.pj,
+                self.ref, self.lx, self.ly, self.rc, SKIN, self.damping, self.law, self.mass,
+                self.kind, self.p0, self.p1, self.dt, self.step, nsteps, self.acc, self.obs,
+            )  # fmt: skip
+        else:
+            self.pi, self.pj = advance_verlet(
+                self.pos, self.vel, self.force, self.pos0, self.diam, self.roles, self.interior,
+                self.top, self.bottom, self.pi, self.pj, self.ref, self.lx, self.ly, self.rc,
+                SKIN, self.damping, self.law, self.mass, self.kind, self.p0, self.p1, self.dt,
+                self.step, nsteps, self.acc, self.obs,
+            )  # fmt: skip
+        self.step += nsteps
+
+    def begin_gear(self) -> None:
+        """Initial Gear history: r1 = dt·v (the walls' r1 is unused)."""
+        self.r1[:] = self.dt * self.vel
+
+    def measure(self) -> dict[str, Any]:
+        """Observables of the current (corrected) state; does not change the integration."""
+        if not (np.all(np.isfinite(self.pos)) and np.all(np.isfinite(self.vel))):
+            raise SimulationError(
+                f"the run blew up at t={self.time:.6g} (non-finite positions); reduce dt"
+            )
+        worst = deepest_overlap(self.pos, self.diam, self.pi, self.pj, self.lx)
+        if worst < BLOWUP_OVERLAP:
+            raise SimulationError(
+                f"the run blew up at t={self.time:.6g}: overlap r/sigma_ij={worst:.3f} < "
+                f"{BLOWUP_OVERLAP} (runaway); reduce dt or the drive"
+            )
+        self._evaluate(self._scratch_force)
+        vb = float(self.protocol.velocity(self.time))
+        pair_stress(
+            self.pos, self.vel, self.diam, self.roles, self.mass, self.pi, self.pj, self.lx,
+            self.ly, self.damping, self.law, vb, self._stress,
+        )  # fmt: skip
+        vint = self.vel[self.interior]
+        return {
+            "stress": self._stress.copy(),
+            "energy_elastic": float(self.obs[0]),
+            "n_contacts": int(self.obs[1]),
+            "dissipation_rate": float(self.obs[2]),
+            "wall_force_top": (float(self.obs[3]), float(self.obs[4])),
+            "wall_force_bottom": (float(self.obs[5]), float(self.obs[6])),
+            "energy_kinetic": float(0.5 * self.mass * np.sum(vint**2)),
+            "wall_work": float(self.acc[0]),
+            "dissipated": float(self.acc[1]),
+        }
+
+    # -- checkpoints ------------------------------------------------------------------------------
+    _STATE = ("pos", "vel", "force", "r1", "r2", "r3", "r4", "acc")
+
+    def state(self) -> dict[str, NDArray[Any]]:
+        out: dict[str, NDArray[Any]] = {k: getattr(self, k).copy() for k in self._STATE}
+        out["step"] = np.array(self.step)
+        return out
+
+    def restore(self, state: dict[str, NDArray[Any]]) -> None:
+        for k in self._STATE:
+            getattr(self, k)[...] = state[k]
+        self.step = int(state["step"])
+        self.rebuild()
+
+
+def _choose_dt(
+    packing: Packing, integrator: str, damping: float, mass: float, dt: float | None
+) -> tuple[float, float]:
+    """The requested (or default) step and the stability limit; reject an unstable step."""
+    if integrator not in INTEGRATORS:
+        raise ValueError(
+            f"integrator={integrator!r} is not known; allowed: {', '.join(INTEGRATORS)}"
+        )
+    lam_k, lam_b = network_rates(
+        np.asarray(packing.positions), np.asarray(packing.diameters), np.asarray(packing.roles),
+        packing.lx, damping, mass,
+    )  # fmt: skip
+    limit = stable_dt(integrator, lam_k, lam_b)
+    if dt is None:
+        return DT_SAFETY * limit, limit
+    dt = _check_positive("dt", dt, "tau")
+    if dt > limit:
+        raise ValueError(
+            f"dt={dt:.4g} is unstable for integrator={integrator!r} on this packing "
+            f"(damping {damping:g}: largest eigenvalue of M^-1 B = {lam_b:.3g}); "
+            f"allowed dt <= {limit:.4g}"
+        )
+    return dt, limit
+
+
+# ------------------------------------------------------------------------------------------------
+# The Run record
+# ------------------------------------------------------------------------------------------------
+@dataclass
+class Run:
+    """The result of a simulation.
+
+    Attributes
+    ----------
+    dataset : xarray.Dataset
+        Samples, with the schema of ARCHITECTURE.md; parameters in ``attrs``.
+    """
+
+    dataset: xr.Dataset
+
+    @property
+    def parameters(self) -> dict[str, Any]:
+        """Every parameter of the run, its seed and the package version."""
+        return dict(self.dataset.attrs)
+
+    @property
+    def final_positions(self) -> NDArray[np.float64]:
+        """Positions at the end of the run, shape (N, 2) [σ] (unwrapped in x)."""
+        return np.asarray(self.dataset["final_positions"].values)
+
+    @property
+    def final_velocities(self) -> NDArray[np.float64]:
+        """Velocities at the end of the run, shape (N, 2) [σ/τ]."""
+        return np.asarray(self.dataset["final_velocities"].values)
+
+    def save(self, directory: str | os.PathLike[str]) -> Path:
+        """Write ``DIR/run.nc`` atomically and return its path."""
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        path = directory / "run.nc"
+        tmp = directory / "run.nc.tmp"
+        self.dataset.to_netcdf(tmp, engine="h5netcdf")
+        os.replace(tmp, path)
+        return path
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> Run:
+        """Read a run written by :meth:`save` (a directory or the ``run.nc`` file)."""
+        path = Path(path)
+        if path.is_dir():
+            path = path / "run.nc"
+        if not path.is_file():
+            raise ValueError(f"run file {str(path)!r} does not exist")
+        try:
+            with xr.open_dataset(path, engine="h5netcdf") as ds:
+                return cls(ds.load())
+        except Exception as exc:
+            raise ValueError(
+                f"run file {str(path)!r} is not a readable NetCDF file ({exc})"
+            ) from None
+
+
+def _attrs_common(
+    packing: Packing, engine: _Engine, bins: Bins, damping_law: str, limit: float
+) -> dict[str, Any]:
+    pa = packing.attrs
+    return {
+        "damping": engine.damping,
+        "damping_law": damping_law,
+        "mass": engine.mass,
+        "phi": float(pa.get("phi", packing.phi)),
+        "n_total": packing.n_total,
+        "n_interior": packing.n_interior,
+        "size_ratio": float(pa.get("size_ratio", float(packing.diameters.max()))),
+        "seed": int(pa.get("seed", -1)),
+        "Lx": packing.lx,
+        "Ly": packing.ly,
+        "integrator": engine.integrator,
+        "dt": engine.dt,
+        "dt_stability_limit": limit,
+        "bin_height": bins.height,
+        "n_bins": bins.n_bins,
+        "skin": SKIN,
+        "foamshear_version": __version__,
+        "packing_energy": float(pa.get("energy", np.nan)),
+        "packing_residual_force": float(pa.get("residual_force", np.nan)),
+    }
+
+
+def _static_vars(packing: Packing, bins: Bins) -> dict[str, Any]:
+    return {
+        "y_lo": ("bin", bins.edges[:-1], {"units": "sigma"}),
+        "y_hi": ("bin", bins.edges[1:], {"units": "sigma"}),
+        "diameters": ("particle", np.asarray(packing.diameters), {"units": "sigma"}),
+        "roles": (
+            "particle",
+            np.asarray(packing.roles),
+            {"meaning": "0 bottom, 1 interior, 2 top"},
+        ),
+        "initial_positions": (
+            ("particle", "xy"),
+            np.asarray(packing.positions),
+            {"units": "sigma"},
+        ),
+    }
+
+
+def _params_hash(params: dict[str, Any]) -> str:
+    return hashlib.sha256(json.dumps(params, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+# ------------------------------------------------------------------------------------------------
+# Checkpoint files
+# ------------------------------------------------------------------------------------------------
+def _save_checkpoint(path: Path, payload: dict[str, NDArray[Any]]) -> None:
+    tmp = path.with_name(path.name + ".tmp.npz")
+    np.savez(tmp, **payload)
+    os.replace(tmp, path)
+
+
+def _load_checkpoint(path: Path, key: str) -> dict[str, NDArray[Any]] | None:
+    if not path.is_file():
+        return None
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            data = {k: f[k] for k in f.files}
+    except Exception as exc:
+        raise ValueError(f"checkpoint {str(path)!r} is unreadable ({exc}); delete it") from None
+    if str(data.get("params_hash", "")) != key:
+        raise ValueError(
+            f"checkpoint {str(path)!r} belongs to a run with other parameters; delete it or "
+            "choose another checkpoint path"
+        )
+    return data
+
+
+# ------------------------------------------------------------------------------------------------
+# Oscillatory shear
+# ------------------------------------------------------------------------------------------------
+def simulate_oscillatory(
+    packing: Packing,
+    omega: float,
+    amplitude: float = 0.8,
+    damping: float = 2.0,
+    cycles: int = 15,
+    transient_cycles: int = 5,
+    integrator: str = "gear",
+    dt: float | None = None,
+    n_phase: int = 64,
+    bin_height: float = 4.0,
+    damping_law: str = "contact",
+    mass: float = 1.0,
+    record_positions: bool = False,
+    count_t1: bool = True,
+    checkpoint: str | os.PathLike[str] | None = None,
+    trajectory: str | os.PathLike[str] | None = None,
+    trajectory_every: int = 1,
+    progress: ProgressCallback | None = None,
+) -> Run:
+    """Oscillatory planar shear, x_b(t) = A sin(ωt), of a packing between rough walls.
+
+    Parameters
+    ----------
+    packing : Packing
+    omega : float
+        Angular frequency ω [1/τ], > 0.
+    amplitude : float
+        A [σ], > 0 (paper: 0.8).
+    damping : float
+        b* = bσ/√(εm), > 0.
+    cycles, transient_cycles : int
+        Measured cycles (≥ 1) after the transient ones (≥ 0).
+    integrator : {"gear", "verlet"}
+    dt : float, optional
+        Largest step [τ]; the step used is T / steps_per_period with an integer number of steps
+        per period, a multiple of ``n_phase``.  Default: 0.8 × the stability limit.  A step above
+        the limit is rejected.
+    n_phase : int
+        Samples per period (≥ 4).
+    bin_height : float
+        Target bin height [σ].
+    damping_law : {"contact", "contact-normal", "reservoir"}
+    mass : float
+        Bubble mass m.
+    record_positions : bool
+        Also store all positions at every sample (``positions`` (time, particle, xy)).
+    count_t1 : bool
+        Count T1 events between consecutive cycles (``observables.count_t1_events``).
+    checkpoint : path, optional
+        A checkpoint file (``.npz``), rewritten atomically at the end of every cycle; if it exists
+        when the run starts, the run resumes from it (bit-identical to an uninterrupted run).
+    trajectory : path, optional
+        GSD trajectory, one frame every ``trajectory_every`` samples.
+    progress : callable, optional
+        ``progress(steps_done, steps_total)``, called after every sample.
+
+    Returns
+    -------
+    Run
+    """
+    protocol = Oscillatory(amplitude=float(amplitude), omega=float(omega))
+    damping = _check_positive("damping", damping, "dimensionless b*")
+    mass = _check_positive("mass", mass, "m")
+    if int(cycles) < 1:
+        raise ValueError(f"cycles={cycles} must be >= 1")
+    if int(transient_cycles) < 0:
+        raise ValueError(f"transient_cycles={transient_cycles} must be >= 0")
+    if int(n_phase) < 4:
+        raise ValueError(f"n_phase={n_phase} must be >= 4")
+    if int(trajectory_every) < 1:
+        raise ValueError(f"trajectory_every={trajectory_every} must be >= 1")
+    cycles, transient_cycles, n_phase = int(cycles), int(transient_cycles), int(n_phase)
+    law = damping_law_code(damping_law)
+    dt_max, limit = _choose_dt(packing, integrator, damping, mass, dt)
+    period = protocol.period
+    steps_per_sample = max(1, math.ceil(period / (n_phase * dt_max)))
+    steps_per_period = steps_per_sample * n_phase
+    dt_used = period / steps_per_period
+    bins = make_bins(packing.ly, bin_height)
+
+    engine = _Engine(packing, protocol, damping, law, mass, integrator, dt_used)
+    engine.begin_gear()
+    sampled = packing.mask(INTERIOR)
+    bin_of = bins.assign(np.asarray(packing.positions)[:, 1], sampled)
+    count = np.bincount(bin_of[bin_of >= 0], minlength=bins.n_bins)
+
+    n_samples = cycles * n_phase
+    n_cycles_total = transient_cycles + cycles
+    buf: dict[str, NDArray[Any]] = {
+        "ux": np.zeros((n_samples, bins.n_bins)),
+        "ux_rms": np.zeros((n_samples, bins.n_bins)),
+        "vx": np.zeros((n_samples, bins.n_bins)),
+        "vx_rms": np.zeros((n_samples, bins.n_bins)),
+        "stress": np.zeros((n_samples, 3, 2, 2)),
+        "wall_force_top": np.zeros((n_samples, 2)),
+        "wall_force_bottom": np.zeros((n_samples, 2)),
+        "n_contacts": np.zeros(n_samples, np.int64),
+        "energy_elastic": np.zeros(n_samples),
+        "energy_kinetic": np.zeros(n_samples),
+        "wall_work": np.zeros(n_samples),
+        "dissipated": np.zeros(n_samples),
+        "t1": np.zeros(n_cycles_total, np.int64),
+        "cycle_pos": np.zeros((2, packing.n_total, 2)),
+    }
+    if record_positions:
+        buf["positions"] = np.zeros((n_samples, packing.n_total, 2))
+    buf["cycle_pos"][0] = engine.pos
+
+    params = {
+        "protocol": "oscillatory",
+        "omega": float(omega),
+        "amplitude": float(amplitude),
+        "cycles": cycles,
+        "transient_cycles": transient_cycles,
+        "n_phase": n_phase,
+        "record_positions": int(record_positions),
+        "count_t1": int(count_t1),
+        "trajectory_every": int(trajectory_every),
+        **_attrs_common(packing, engine, bins, damping_law, limit),
+    }
+    key = _params_hash(
+        {**params, "positions": hashlib.sha256(packing.positions.tobytes()).hexdigest()}
+    )
+    ckpt = Path(checkpoint) if checkpoint is not None else None
+    start_cycle = 0
+    wall_start = _time.perf_counter()
+    if ckpt is not None:
+        saved = _load_checkpoint(ckpt, key)
+        if saved is not None:
+            engine.restore({k[6:]: v for k, v in saved.items() if k.startswith("state_")})
+            for k in buf:
+                buf[k][...] = saved["buf_" + k]
+            start_cycle = int(saved["cycle"])
+    traj = _Trajectory(
+        trajectory, packing, start_cycle * n_phase, trajectory_every, transient_cycles * n_phase
+    )
+
+    total_steps = n_cycles_total * steps_per_period
+    for c in range(start_cycle, n_cycles_total):
+        engine.rebuild()  # deterministic list at every cycle boundary (restart bit-identity)
+        for k in range(n_phase):
+            if c >= transient_cycles:
+                s = (c - transient_cycles) * n_phase + k
+                m = engine.measure()
+                _store_sample(buf, s, engine, m, bin_of, bins.n_bins, record_positions)
+                traj.maybe_write(s + transient_cycles * n_phase, engine)
+            engine.advance(steps_per_sample)
+            if progress is not None:
+                progress(engine.step, total_steps)
+        engine.measure()  # blow-up check at the cycle's end
+        if count_t1:
+            buf["t1"][c] = count_t1_events(
+                buf["cycle_pos"][0], engine.pos, np.asarray(packing.diameters), sampled, packing.lx
+            )
+        buf["cycle_pos"][0] = engine.pos
+        if ckpt is not None:
+            payload = {"state_" + k: v for k, v in engine.state().items()}
+            payload.update({"buf_" + k: v for k, v in buf.items()})
+            payload["cycle"] = np.array(c + 1)
+            payload["params_hash"] = np.array(key)
+            _save_checkpoint(ckpt, payload)
+    wall_time = _time.perf_counter() - wall_start
+    traj.close()
+
+    times = (transient_cycles * n_phase + np.arange(n_samples)) * steps_per_sample * dt_used
+    cyc = np.arange(transient_cycles, n_cycles_total)
+    peak = np.arange(0, n_samples, n_phase)
+    ds = _dataset(buf, times, bins, count, packing, engine)
+    ds = ds.assign_coords(cycle=("cycle", cyc), t_cycle=("cycle", cyc * period))
+    ds["wall_x"] = ("time", protocol(times), {"units": "sigma"})
+    ds["wall_vx"] = ("time", protocol.velocity(times), {"units": "sigma/tau"})
+    ds["vx_peak"] = (("cycle", "bin"), buf["vx"][peak], {"units": "sigma/tau"})
+    ds["vx_peak_rms"] = (("cycle", "bin"), buf["vx_rms"][peak], {"units": "sigma/tau"})
+    ds["t1_events"] = (
+        "cycle",
+        buf["t1"][transient_cycles:],
+        {"definition": "quartet neighbour exchanges vs. the previous cycle, same phase "
+         "(foamshear.observables)"},
+    )  # fmt: skip
+    ds["t1_events_transient"] = ("transient_cycle", buf["t1"][:transient_cycles])
+    ds.attrs.update(params)
+    ds.attrs.update(
+        {
+            "steps_per_period": steps_per_period,
+            "steps_per_sample": steps_per_sample,
+            "wall_time_s": wall_time,
+            "steps": int(engine.step),
+            "created": _time.strftime("%Y-%m-%dT%H:%M:%S"),
+        }
+    )
+    return Run(ds)
+
+
+def _store_sample(
+    buf: dict[str, NDArray[Any]],
+    s: int,
+    engine: _Engine,
+    m: dict[str, Any],
+    bin_of: NDArray[np.int32],
+    n_bins: int,
+    record_positions: bool,
+) -> None:
+    stats = np.zeros((4, n_bins))
+    bin_stats(engine.pos, engine.pos0, engine.vel, bin_of, n_bins, stats)
+    buf["ux"][s], buf["ux_rms"][s], buf["vx"][s], buf["vx_rms"][s] = stats
+    buf["stress"][s] = m["stress"]
+    buf["wall_force_top"][s] = m["wall_force_top"]
+    buf["wall_force_bottom"][s] = m["wall_force_bottom"]
+    buf["n_contacts"][s] = m["n_contacts"]
+    for name in ("energy_elastic", "energy_kinetic", "wall_work", "dissipated"):
+        buf[name][s] = m[name]
+    if record_positions:
+        buf["positions"][s] = engine.pos
+
+
+def _dataset(
+    buf: dict[str, NDArray[Any]],
+    times: NDArray[np.float64],
+    bins: Bins,
+    count: NDArray[np.int64],
+    packing: Packing,
+    engine: _Engine,
+) -> xr.Dataset:
+    n = len(times)
+    comp = ["x", "y"]
+    stress_attrs = {
+        "units": "epsilon/sigma^2",
+        "convention": "sigma_ab = -(1/A) sum w_ij F_ij,a r_ij,b; xy is what the walls feel",
+    }
+    data: dict[str, Any] = {
+        "count": ("bin", count),
+        "ux": (("time", "bin"), buf["ux"][:n], {"units": "sigma"}),
+        "ux_rms": (("time", "bin"), buf["ux_rms"][:n], {"units": "sigma"}),
+        "vx": (("time", "bin"), buf["vx"][:n], {"units": "sigma/tau"}),
+        "vx_rms": (("time", "bin"), buf["vx_rms"][:n], {"units": "sigma/tau"}),
+        "stress_elastic": (("time", "i", "j"), buf["stress"][:n, 0], stress_attrs),
+        "stress_dissipative": (("time", "i", "j"), buf["stress"][:n, 1], stress_attrs),
+        "stress_kinetic": (("time", "i", "j"), buf["stress"][:n, 2], stress_attrs),
+        "wall_force_top": (("time", "i"), buf["wall_force_top"][:n], {"units": "epsilon/sigma"}),
+        "wall_force_bottom": (
+            ("time", "i"),
+            buf["wall_force_bottom"][:n],
+            {"units": "epsilon/sigma"},
+        ),
+        "shear_stress_wall": (
+            "time",
+            -buf["wall_force_top"][:n, 0] / packing.lx,
+            {
+                "units": "epsilon/sigma^2",
+                "meaning": "-F_top,x / L_x: stress felt by the driven wall",
+            },
+        ),
+        "n_contacts": ("time", buf["n_contacts"][:n]),
+        "energy_elastic": ("time", buf["energy_elastic"][:n], {"units": "epsilon"}),
+        "energy_kinetic": ("time", buf["energy_kinetic"][:n], {"units": "epsilon"}),
+        "wall_work": ("time", buf["wall_work"][:n], {"units": "epsilon", "meaning": "cumulative"}),
+        "dissipated": (
+            "time",
+            buf["dissipated"][:n],
+            {"units": "epsilon", "meaning": "cumulative"},
+        ),
+        "final_positions": (("particle", "xy"), engine.pos.copy(), {"units": "sigma"}),
+        "final_velocities": (("particle", "xy"), engine.vel.copy(), {"units": "sigma/tau"}),
+        **_static_vars(packing, bins),
+    }
+    if "positions" in buf:
+        data["positions"] = (("time", "particle", "xy"), buf["positions"][:n], {"units": "sigma"})
+    return xr.Dataset(
+        data,
+        coords={
+            "time": ("time", times, {"units": "tau"}),
+            "bin": ("bin", np.arange(bins.n_bins)),
+            "y": (
+                "bin",
+                bins.centers,
+                {"units": "sigma", "meaning": "bin centre above the bottom wall"},
+            ),
+            "i": ("i", comp),
+            "j": ("j", comp),
+            "xy": ("xy", comp),
+        },
+    )
+
+
+class _Trajectory:
+    """Optional GSD trajectory (frames every ``every`` samples)."""
+
+    def __init__(
+        self,
+        path: str | os.PathLike[str] | None,
+        packing: Packing,
+        start_sample: int,
+        every: int,
+        first_sample: int,
+    ) -> None:
+        self.file = None
+        self.every = every
+        self.first = first_sample
+        if path is None:
+            return
+        import gsd.hoomd
+
+        self.packing = packing
+        path = Path(path)
+        keep = max(0, (start_sample - first_sample + every - 1) // every) if start_sample else 0
+        if start_sample and path.is_file():
+            with gsd.hoomd.open(path, "r") as f:
+                frames = [f[i] for i in range(min(keep, len(f)))]
+            self.file = gsd.hoomd.open(path, "w")
+            for fr in frames:
+                self.file.append(fr)
+        else:
+            self.file = gsd.hoomd.open(path, "w")
+
+    def maybe_write(self, sample: int, engine: _Engine) -> None:
+        if self.file is None or (sample - self.first) % self.every:
+            return
+        import gsd.hoomd
+
+        lx, ly = self.packing.box
+        frame = gsd.hoomd.Frame()
+        frame.configuration.step = engine.step
+        frame.configuration.box = [lx, 1.25 * ly, 0, 0, 0, 0]
+        frame.configuration.dimensions = 2
+        frame.particles.N = self.packing.n_total
+        p = np.zeros((self.packing.n_total, 3), np.float32)
+        p[:, 0] = (engine.pos[:, 0] % lx) - lx / 2
+        p[:, 1] = engine.pos[:, 1] - 3 * ly / 8
+        frame.particles.position = p
+        frame.particles.velocity = np.column_stack([engine.vel, np.zeros(len(p))]).astype(
+            np.float32
+        )
+        frame.particles.types = ["bottom", "interior", "top"]
+        frame.particles.typeid = np.asarray(self.packing.roles, np.uint32)
+        frame.particles.diameter = np.asarray(self.packing.diameters, np.float32)
+        frame.log["foamshear/time"] = np.array([engine.time])
+        self.file.append(frame)
+
+    def close(self) -> None:
+        if self.file is not None:
+            self.file.close()
+
+
+# ------------------------------------------------------------------------------------------------
+# Steady shear
+# ------------------------------------------------------------------------------------------------
+def simulate_steady(
+    packing: Packing,
+    shear_rate: float,
+    damping: float = 2.0,
+    strain: float = 1.0,
+    min_time: float = 300.0,
+    integrator: str = "gear",
+    dt: float | None = None,
+    n_samples: int = 400,
+    bin_height: float = 4.0,
+    damping_law: str = "contact",
+    mass: float = 1.0,
+    progress: ProgressCallback | None = None,
+) -> Run:
+    """Steady planar shear, x_b(t) = L_y γ̇ t, for a flow curve.
+
+    The run lasts t_end = max(strain/γ̇, min_time): a steady state needs a minimum strain and a
+    minimum time (momentum must cross the cell).  Stationarity is judged by the analysis
+    (``foamshear.analysis.FlowCurve``), not assumed here.
+
+    Parameters
+    ----------
+    packing : Packing
+    shear_rate : float
+        γ̇ [1/τ], > 0.
+    damping : float
+        b*, > 0.
+    strain : float
+        Total strain γ̇ t_end at least (> 0).
+    min_time : float
+        Least duration [τ] (≥ 0).
+    integrator : {"gear", "verlet"}
+    dt : float, optional
+        Step [τ]; default 0.8 × the stability limit.
+    n_samples : int
+        Evenly spaced samples over the run (≥ 2).
+    bin_height : float
+    damping_law : {"contact", "contact-normal", "reservoir"}
+    mass : float
+    progress : callable, optional
+
+    Returns
+    -------
+    Run
+        Variables on ``time``: stresses, wall forces, ``strain``, ``vx`` profiles, energies.
+    """
+    protocol = Steady(shear_rate=float(shear_rate), ly=packing.ly)
+    damping = _check_positive("damping", damping, "dimensionless b*")
+    mass = _check_positive("mass", mass, "m")
+    strain = _check_positive("strain", strain, "dimensionless")
+    if not (min_time >= 0):
+        raise ValueError(f"min_time={min_time} must be >= 0 (tau)")
+    if int(n_samples) < 2:
+        raise ValueError(f"n_samples={n_samples} must be >= 2")
+    law = damping_law_code(damping_law)
+    dt_used, limit = _choose_dt(packing, integrator, damping, mass, dt)
+    t_end = max(strain / float(shear_rate), float(min_time))
+    steps_per_sample = max(1, math.ceil(t_end / (int(n_samples) * dt_used)))
+    n_samples = int(n_samples)
+    bins = make_bins(packing.ly, bin_height)
+    engine = _Engine(packing, protocol, damping, law, mass, integrator, dt_used)
+    engine.begin_gear()
+    sampled = packing.mask(INTERIOR)
+    bin_of = bins.assign(np.asarray(packing.positions)[:, 1], sampled)
+    count = np.bincount(bin_of[bin_of >= 0], minlength=bins.n_bins)
+    buf: dict[str, NDArray[Any]] = {
+        "ux": np.zeros((n_samples, bins.n_bins)),
+        "ux_rms": np.zeros((n_samples, bins.n_bins)),
+        "vx": np.zeros((n_samples, bins.n_bins)),
+        "vx_rms": np.zeros((n_samples, bins.n_bins)),
+        "stress": np.zeros((n_samples, 3, 2, 2)),
+        "wall_force_top": np.zeros((n_samples, 2)),
+        "wall_force_bottom": np.zeros((n_samples, 2)),
+        "n_contacts": np.zeros(n_samples, np.int64),
+        "energy_elastic": np.zeros(n_samples),
+        "energy_kinetic": np.zeros(n_samples),
+        "wall_work": np.zeros(n_samples),
+        "dissipated": np.zeros(n_samples),
+    }
+    wall_start = _time.perf_counter()
+    total = n_samples * steps_per_sample
+    times = np.zeros(n_samples)
+    for s in range(n_samples):
+        engine.advance(steps_per_sample)
+        times[s] = engine.time
+        m = engine.measure()
+        _store_sample(buf, s, engine, m, bin_of, bins.n_bins, False)
+        if progress is not None:
+            progress(engine.step, total)
+    wall_time = _time.perf_counter() - wall_start
+    ds = _dataset(buf, times, bins, count, packing, engine)
+    ds["strain"] = ("time", float(shear_rate) * times)
+    ds["wall_x"] = ("time", protocol(times), {"units": "sigma"})
+    ds["wall_vx"] = ("time", protocol.velocity(times), {"units": "sigma/tau"})
+    ds.attrs.update(
+        {
+            "protocol": "steady",
+            "shear_rate": float(shear_rate),
+            "strain_target": strain,
+            "min_time": float(min_time),
+            "t_end": float(times[-1]),
+            "steps_per_sample": steps_per_sample,
+            "wall_time_s": wall_time,
+            "steps": int(engine.step),
+            "created": _time.strftime("%Y-%m-%dT%H:%M:%S"),
+            **_attrs_common(packing, engine, bins, damping_law, limit),
+        }
+    )
+    return Run(ds)
