@@ -144,7 +144,8 @@ def network_rates(
         if n < 3:
             return float(np.max(np.abs(mat.toarray()).sum(axis=1)))
         try:
-            val = spla.eigsh(mat, k=1, which="LA", return_eigenvectors=False, tol=1e-6)
+            v0 = np.random.default_rng(0).standard_normal(n)  # deterministic: reproducible dt
+            val = spla.eigsh(mat, k=1, which="LA", return_eigenvectors=False, tol=1e-6, v0=v0)
             return float(val[0])
         except (spla.ArpackNoConvergence, spla.ArpackError):
             return float(np.max(np.abs(mat).sum(axis=1)))  # Gershgorin bound

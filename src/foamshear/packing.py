@@ -9,7 +9,7 @@ GSD layout (frame 0), readable by OVITO and freud:
 
 * ``configuration.box = [L_x, 1.25 L_y, 0, 0, 0, 0]``, ``configuration.dimensions = 2``;
 * ``particles.position`` float32, centred in the box as HOOMD expects, i.e. foamshear's (x, y)
-  minus (L_x/2, 3L_y/8);
+  minus (L_x/2, L_y/2);
 * ``particles.types = ['bottom', 'interior', 'top']``, ``particles.typeid`` = role;
 * ``particles.diameter``, ``particles.mass``;
 * ``log/foamshear/position`` float64 (N, 2): exact foamshear coordinates;
@@ -175,7 +175,7 @@ class Packing:
         frame.particles.N = self.n_total
         centred = np.zeros((self.n_total, 3), np.float32)
         centred[:, 0] = self.positions[:, 0] - lx / 2
-        centred[:, 1] = self.positions[:, 1] - 3 * ly / 8
+        centred[:, 1] = self.positions[:, 1] - ly / 2
         frame.particles.position = centred
         frame.particles.types = list(ROLE_NAMES)
         frame.particles.typeid = self.roles.astype(np.uint32)
@@ -221,7 +221,7 @@ class Packing:
             box = frame.configuration.box
             lx, ly = float(box[0]), float(box[1]) / 1.25
             p = np.asarray(frame.particles.position, np.float64)
-            pos = np.column_stack([p[:, 0] + lx / 2, p[:, 1] + 3 * ly / 8])
+            pos = np.column_stack([p[:, 0] + lx / 2, p[:, 1] + ly / 2])
             diam = np.asarray(frame.particles.diameter, np.float64)
             attrs = {}
         roles = np.asarray(frame.particles.typeid, np.int8)

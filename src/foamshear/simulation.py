@@ -149,13 +149,13 @@ class _Engine:
             self.pi, self.pj = advance_gear5(
                 self.pos, self.r1, self.r2, self.r3, self.r4, self.vel, self.force, self.pos0,
                 self.diam, self.roles, self.interior, self.top, self.bottom, self.pi, self.pj,
-                self.ref, self.lx, self.ly, self.rc, SKIN, self.damping, self.law, self.mass,
+                self.ref, self.lx, 0.0, self.ly, self.rc, SKIN, self.damping, self.law, self.mass,
                 self.kind, self.p0, self.p1, self.dt, self.step, nsteps, self.acc, self.obs,
             )  # fmt: skip
         else:
             self.pi, self.pj = advance_verlet(
                 self.pos, self.vel, self.force, self.pos0, self.diam, self.roles, self.interior,
-                self.top, self.bottom, self.pi, self.pj, self.ref, self.lx, self.ly, self.rc,
+                self.top, self.bottom, self.pi, self.pj, self.ref, self.lx, 0.0, self.ly, self.rc,
                 SKIN, self.damping, self.law, self.mass, self.kind, self.p0, self.p1, self.dt,
                 self.step, nsteps, self.acc, self.obs,
             )  # fmt: skip
@@ -164,6 +164,23 @@ class _Engine:
     def begin_gear(self) -> None:
         """Initial Gear history: r1 = dt·v (the walls' r1 is unused)."""
         self.r1[:] = self.dt * self.vel
+
+    def set_state(self, positions: NDArray[np.float64], velocities: NDArray[np.float64]) -> None:
+        """Start from given interior positions and velocities (walls follow the protocol)."""
+        inner = self.roles == INTERIOR
+        self.pos[inner] = positions[inner]
+        self.vel[inner] = velocities[inner]
+        self._place_walls()
+        self.rebuild()
+        self._evaluate(self.force)
+        self.acc[:] = 0.0
+        self.acc[2] = self.obs[7]
+        self.acc[3] = self.obs[2]
+        self.r2[:] = 0.5 * self.dt**2 * self.force / self.mass
+        self.r2[~inner] = 0.0
+        self.r3[:] = 0.0
+        self.r4[:] = 0.0
+        self.begin_gear()
 
     def measure(self) -> dict[str, Any]:
         """Observables of the current (corrected) state; does not change the integration."""
@@ -175,7 +192,8 @@ class _Engine:
         if worst < BLOWUP_OVERLAP:
             raise SimulationError(
                 f"the run blew up at t={self.time:.6g}: overlap r/sigma_ij={worst:.3f} < "
-                f"{BLOWUP_OVERLAP} (runaway); reduce dt or the drive"
+                f"{BLOWUP_OVERLAP} (runaway, or a drive too fast for soft bubbles); "
+                "reduce dt or the drive"
             )
         self._evaluate(self._scratch_force)
         vb = float(self.protocol.velocity(self.time))
@@ -698,7 +716,7 @@ class _Trajectory:
         frame.particles.N = self.packing.n_total
         p = np.zeros((self.packing.n_total, 3), np.float32)
         p[:, 0] = (engine.pos[:, 0] % lx) - lx / 2
-        p[:, 1] = engine.pos[:, 1] - 3 * ly / 8
+        p[:, 1] = engine.pos[:, 1] - ly / 2
         frame.particles.position = p
         frame.particles.velocity = np.column_stack([engine.vel, np.zeros(len(p))]).astype(
             np.float32

@@ -127,7 +127,8 @@ def pair_stress(pos, vel, diam, roles, mass, pi, pj, lx, ly, b, law, v_wall, out
     (method of planes averaged over the gap; w = 1 for bonds between interior bubbles) and
     A = L_x L_y.  So σ_xy = −(1/A) Σ w F^x_ij y_ij is the flux of x-momentum across horizontal
     planes, the stress the walls feel; σ_yx = −(1/A) Σ w F^y_ij x_ij differs from it by the
-    non-central pair damping.  Kinetic part: −(1/A) Σ_interior m v_a v_b.  With the reservoir law the drag is a
+    non-central pair damping.  Kinetic part: −(1/A) Σ_interior m v_a v_b.  With the reservoir law
+    the drag is a
     body force, not a pair force, and does not enter the dissipative stress.
 
     Parameters

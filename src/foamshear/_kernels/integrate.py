@@ -68,12 +68,13 @@ def _account(acc, obs, dt):
 @njit(cache=True)
 def advance_gear5(
     r0, r1, r2, r3, r4, vel, force, pos0, diam, roles, interior, top, bottom,
-    pi, pj, ref, lx, ly, rc, skin, b, law, mass, kind, p0, p1, dt, step0, nsteps, acc, obs,
+    pi, pj, ref, lx, hy, ly, rc, skin, b, law, mass, kind, p0, p1, dt, step0, nsteps, acc, obs,
 ):  # fmt: skip
     """Advance ``nsteps`` Gear-5 steps from step index ``step0`` (t = step·dt).
 
     ``r0`` holds positions (all bubbles), ``r1..r4`` the scaled derivatives of the interior,
-    ``vel`` the velocities.  Returns the (possibly rebuilt) pair list.
+    ``vel`` the velocities.  ``hy > 0`` makes y periodic (no walls), ``hy = 0`` leaves it open.
+    Returns the (possibly rebuilt) pair list.
     """
     half_skin2 = 0.25 * skin * skin
     h = 0.5 * dt * dt / mass
@@ -95,10 +96,10 @@ def advance_gear5(
         xb, vb = drive(kind, p0, p1, t)
         place_walls(r0, vel, pos0, top, bottom, xb, vb)
         if max_displacement2(r0, ref, lx) > half_skin2:
-            pi, pj = build_pairs(r0, roles, lx, 0.0, rc, True)
+            pi, pj = build_pairs(r0, roles, lx, hy, rc, True)
             ref[:, :] = r0
             acc[4] += 1.0
-        compute_forces(r0, vel, diam, roles, pi, pj, lx, 0.0, ly, b, law, vb, force, obs)
+        compute_forces(r0, vel, diam, roles, pi, pj, lx, hy, ly, b, law, vb, force, obs)
         for k in range(interior.shape[0]):
             i = interior[k]
             for a in range(2):
@@ -116,7 +117,7 @@ def advance_gear5(
 @njit(cache=True)
 def advance_verlet(
     pos, vel, force, pos0, diam, roles, interior, top, bottom,
-    pi, pj, ref, lx, ly, rc, skin, b, law, mass, kind, p0, p1, dt, step0, nsteps, acc, obs,
+    pi, pj, ref, lx, hy, ly, rc, skin, b, law, mass, kind, p0, p1, dt, step0, nsteps, acc, obs,
 ):  # fmt: skip
     """Advance ``nsteps`` velocity-Verlet steps (``force`` holds the last evaluation)."""
     half_skin2 = 0.25 * skin * skin
@@ -131,10 +132,10 @@ def advance_verlet(
         xb, vb = drive(kind, p0, p1, t)
         place_walls(pos, vel, pos0, top, bottom, xb, vb)
         if max_displacement2(pos, ref, lx) > half_skin2:
-            pi, pj = build_pairs(pos, roles, lx, 0.0, rc, True)
+            pi, pj = build_pairs(pos, roles, lx, hy, rc, True)
             ref[:, :] = pos
             acc[4] += 1.0
-        compute_forces(pos, vel, diam, roles, pi, pj, lx, 0.0, ly, b, law, vb, force, obs)
+        compute_forces(pos, vel, diam, roles, pi, pj, lx, hy, ly, b, law, vb, force, obs)
         for k in range(interior.shape[0]):
             i = interior[k]
             for a in range(2):

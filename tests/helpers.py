@@ -1,0 +1,49 @@
+"""Test helpers: tiny hand-made configurations driven through the engine."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from foamshear.packing import BOTTOM, INTERIOR, TOP, Packing
+from foamshear.potentials import damping_law_code
+from foamshear.protocols import Fixed
+from foamshear.simulation import _Engine
+
+
+def two_bubble_engine(
+    r0: float, v0: float, damping: float, integrator: str, dt: float, law: str = "contact"
+) -> _Engine:
+    """Two unit disks on the x axis, r0 apart, approaching at relative speed v0, walls far away."""
+    pos = np.array([[10.0, 5.0], [10.0 + r0, 5.0], [3.0, -4.0], [3.0, 14.0]])
+    diam = np.ones(4)
+    roles = np.array([INTERIOR, INTERIOR, BOTTOM, TOP], np.int8)
+    packing = Packing(pos, diam, roles, (30.0, 10.0))
+    eng = _Engine(packing, Fixed(), damping, damping_law_code(law), 1.0, integrator, dt)
+    vel = np.zeros((4, 2))
+    vel[0, 0] = 0.5 * v0
+    vel[1, 0] = -0.5 * v0
+    eng.set_state(pos, vel)
+    return eng
+
+
+def damped_overlap(t: np.ndarray, delta0: float, rate0: float, damping: float) -> np.ndarray:
+    """Overlap δ(t) of two unit disks (m = 1): δ̈ + 2b δ̇ + 2δ = 0, δ(0) = δ0, δ̇(0) = rate0."""
+    gamma = 2.0 * damping
+    w2 = 2.0
+    disc = np.sqrt(complex(gamma**2 / 4 - w2))
+    s1, s2 = -gamma / 2 + disc, -gamma / 2 - disc
+    a = (rate0 - s2 * delta0) / (s1 - s2)
+    bcoef = delta0 - a
+    return np.real(a * np.exp(s1 * t) + bcoef * np.exp(s2 * t))
+
+
+def separation_history(eng: _Engine, n_samples: int, every: int) -> tuple[np.ndarray, np.ndarray]:
+    """Times and centre distances of bubbles 0 and 1."""
+    t = np.zeros(n_samples + 1)
+    r = np.zeros(n_samples + 1)
+    r[0] = eng.pos[1, 0] - eng.pos[0, 0]
+    for k in range(1, n_samples + 1):
+        eng.advance(every)
+        t[k] = eng.time
+        r[k] = eng.pos[1, 0] - eng.pos[0, 0]
+    return t, r
