@@ -1,0 +1,58 @@
+"""Bubble-raft experiments: video reading, segmentation, tracking, binning, synthetic rafts, units.
+
+The pipeline turns a raft video (or a table of tracked positions) into a dataset of the oscillatory
+Run schema, in mm and s, so that the shared analysis objects apply to it unchanged::
+
+    frames ─locate─▶ bubbles ─link─▶ tracks ─bin─▶ Dataset (time, y, vx, vx_peak, …) ─▶ analysis
+"""
+
+from foamshear.experiment.io import FrameStack, read_frames, read_tracks, write_frames, write_tracks
+from foamshear.experiment.pipeline import (
+    RaftAnalysis,
+    acquisition_from_meta,
+    analyze_tracks,
+    analyze_video,
+    read_meta,
+)
+from foamshear.experiment.profiles import Acquisition, Drive, build_dataset
+from foamshear.experiment.segment import Segmentation, locate_bubbles, locate_frames
+from foamshear.experiment.synth import (
+    RenderedVideo,
+    RenderSettings,
+    Trajectory,
+    kinematic_trajectory,
+    render_video,
+    write_synthetic_video,
+)
+from foamshear.experiment.track import link_tracks, track_paddle
+from foamshear.experiment.units import PixelFrame, UnitSystem, omega_exp_from_sim
+
+__all__ = [
+    "Acquisition",
+    "Drive",
+    "FrameStack",
+    "PixelFrame",
+    "RaftAnalysis",
+    "RenderSettings",
+    "RenderedVideo",
+    "Segmentation",
+    "Trajectory",
+    "UnitSystem",
+    "acquisition_from_meta",
+    "analyze_tracks",
+    "analyze_video",
+    "build_dataset",
+    "kinematic_trajectory",
+    "link_tracks",
+    "locate_bubbles",
+    "locate_frames",
+    "omega_exp_from_sim",
+    "read_frames",
+    "read_meta",
+    "read_tracks",
+    "render_video",
+    "track_paddle",
+    "write_frames",
+    "write_synthetic_video",
+    "write_tracks",
+]

@@ -1,0 +1,299 @@
+"""Tracked bubble positions → the oscillatory Run dataset schema (ARCHITECTURE.md), in mm and s.
+
+Conventions (SPEC §5, and the paper's experimental methods):
+
+* y = 0 and y = L_y are the image rows given as ``wall_rows``: the boundary between the first and
+  second rows of bubbles at the stationary wall and at the paddle.  y grows from the stationary wall
+  towards the paddle; image rows grow the other way, and
+  :class:`~foamshear.experiment.units.PixelFrame` flips them once, when the table is read.
+* The gap is cut into ``n_bins`` equal slabs (≈ 20, as in the experiments).  A bubble belongs to the
+  bin
+  of its track's mean height for the whole video (Lagrangian bins, as in the simulations).
+* Velocities come from consecutive frames, v_x = (x_{k+1} − x_k) · fps, and are assigned to the time
+  half-way between the frames; the dataset's ``time`` axis is that of these mid-frame instants.
+* Time is shifted so that the paddle moves as x_b(t) = A sin(ω t): with the paddle at
+  A sin(ω k/fps + φ_0) in frame k, t = (k + ½)/fps + φ_0/ω.  Phases fitted on this axis are the lags
+  behind the paddle, with the simulations' sign (δ > 0: the bin lags).
+* ``ux`` is the bin's mean displacement since the first mid-frame instant, the trapezoidal integral
+  of its mean velocity (tracks enter and leave the field of view, so a displacement "from the
+  initial position" of each bubble is not available for all of them).
+* ``vx_peak`` is ``vx`` interpolated linearly to the instants t = 2πp/ω at which the paddle's
+  velocity
+  is maximal, for every whole p inside the video.
+* ``v_rms`` is the rms over time of a bin's mean velocity about its time average, v_rms = √⟨v_x²⟩,
+  and
+  ``v_mag`` = √2 v_rms the amplitude of v_x(y, t) = v_mag cos(ω t − δ(y)) (the paper's Eq. for the
+  experiments).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+import xarray as xr
+from numpy.typing import NDArray
+
+from foamshear import __version__
+from foamshear.experiment.io import validate_tracks
+from foamshear.experiment.units import PixelFrame
+
+__all__ = ["Acquisition", "Drive", "build_dataset"]
+
+
+@dataclass(frozen=True)
+class Acquisition:
+    """How a raft video was taken and where its walls are.
+
+    Parameters
+    ----------
+    fps : float
+        Frame rate, frames per second.
+    mm_per_px : float
+        Scale, mm per pixel.
+    wall_rows : (float, float)
+        Image rows (px, growing downwards) of y = 0 (stationary wall) and y = L_y (paddle): the
+        boundary between the first and second rows of bubbles at each wall.
+    small_diameter_mm, large_diameter_mm : float
+        Diameters of the two bubble species, mm (the paper: 2.5 and 5.3).
+    """
+
+    fps: float
+    mm_per_px: float
+    wall_rows: tuple[float, float]
+    small_diameter_mm: float = 2.5
+    large_diameter_mm: float = 5.3
+
+    def __post_init__(self) -> None:
+        for name in ("fps", "mm_per_px", "small_diameter_mm", "large_diameter_mm"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a finite number > 0, got {value}")
+        if len(self.wall_rows) != 2 or not all(math.isfinite(r) for r in self.wall_rows):
+            raise ValueError(f"wall_rows must be two finite image rows, got {self.wall_rows}")
+        if not self.wall_rows[0] > self.wall_rows[1]:
+            raise ValueError(
+                f"wall_rows = {tuple(self.wall_rows)}: the stationary wall's row (first) must lie "
+                "below the paddle's (a larger row index; image rows grow downwards)"
+            )
+
+    @property
+    def pixel_frame(self) -> PixelFrame:
+        """Image px → raft mm, y = 0 at the stationary wall's row."""
+        return PixelFrame(mm_per_px=self.mm_per_px, origin_row=float(self.wall_rows[0]))
+
+    @property
+    def gap_mm(self) -> float:
+        """L_y, mm."""
+        return float((self.wall_rows[0] - self.wall_rows[1]) * self.mm_per_px)
+
+
+@dataclass(frozen=True)
+class Drive:
+    """The paddle's motion, x_b = A sin(ω t_k + φ_0) in frame k (t_k = k/fps).
+
+    Give either the phase reference ``phase0`` or an image region ``paddle_region`` in which the
+    paddle is tracked and φ_0 fitted.
+
+    Parameters
+    ----------
+    omega : float
+        ω, s⁻¹.
+    amplitude_mm : float
+        A, mm (0.8 σ = 2 mm in the paper).
+    phase0 : float or None
+        φ_0, rad.
+    paddle_region : (int, int, int, int) or None
+        (row0, row1, col0, col1), px: a region that moves rigidly with the paddle.
+    """
+
+    omega: float
+    amplitude_mm: float
+    phase0: float | None = None
+    paddle_region: tuple[int, int, int, int] | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("omega", "amplitude_mm"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a finite number > 0, got {value}")
+        if self.phase0 is None and self.paddle_region is None:
+            raise ValueError(
+                "missing drive reference: give the paddle's phase0 or a paddle_region to track "
+                "it in"
+            )
+        if self.phase0 is not None and not math.isfinite(self.phase0):
+            raise ValueError(f"phase0 must be finite, got {self.phase0}")
+        if self.paddle_region is not None and len(self.paddle_region) != 4:
+            raise ValueError(
+                f"paddle_region must be (row0, row1, col0, col1), got {self.paddle_region}"
+            )
+
+
+def build_dataset(
+    tracks: pd.DataFrame,
+    acquisition: Acquisition,
+    *,
+    omega: float,
+    amplitude_mm: float,
+    phase0: float,
+    n_bins: int = 20,
+    source: str = "",
+) -> xr.Dataset:
+    """Bin tracked bubbles into the oscillatory Run schema, lengths in mm and times in s.
+
+    Parameters
+    ----------
+    tracks : DataFrame
+        trackpy table: ``frame``, ``x`` (column, px), ``y`` (row, px), ``particle``.
+    acquisition : Acquisition
+    omega : float
+        ω, s⁻¹.
+    amplitude_mm : float
+        A, mm.
+    phase0 : float
+        φ_0, rad: the paddle is at A sin(ω k/fps + φ_0) in frame k.
+    n_bins : int
+        Bins across the gap (≥ 2).
+    source : str
+        Recorded in the attributes.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``time`` [s], ``y``, ``y_lo``, ``y_hi`` [mm], ``count``, ``ux`` [mm], ``vx``, ``vx_rms``
+        [mm/s], ``vx_count``, ``vx_peak``, ``vx_peak_rms`` (cycle, bin), ``wall_x``, ``wall_vx``,
+        ``v_rms``, ``v_mag`` (bin); attributes ``omega`` [s⁻¹], ``amplitude`` [mm], ``Ly`` [mm],
+        ``fps``, ``mm_per_px``, ``phase0``, ``n_bins``, ``bin_height``.
+
+    Raises
+    ------
+    ValueError
+        If the tracks give fewer than two velocity samples in most bins, or span less than a period.
+    """
+    if int(n_bins) != n_bins or n_bins < 2:
+        raise ValueError(f"n_bins must be an integer >= 2, got {n_bins}")
+    n_bins = int(n_bins)
+    table = validate_tracks(tracks)
+    fps = acquisition.fps
+    x, y = acquisition.pixel_frame.to_raft(table["x"].to_numpy(), table["y"].to_numpy())
+    frame = table["frame"].to_numpy()
+    codes, _ = pd.factorize(table["particle"].to_numpy())
+    Ly = acquisition.gap_mm
+    edges = np.linspace(0.0, Ly, n_bins + 1)
+
+    # Lagrangian bins: a track's mean height
+    n_tracks = int(codes.max()) + 1
+    y_mean = np.bincount(codes, weights=y, minlength=n_tracks) / np.bincount(
+        codes, minlength=n_tracks
+    )
+    track_bin = np.searchsorted(edges, y_mean, side="right") - 1
+    track_bin[(y_mean < 0) | (y_mean >= Ly)] = -1
+    count = np.bincount(track_bin[track_bin >= 0], minlength=n_bins)
+
+    # velocities from consecutive frames of one track (rows sorted by particle, frame)
+    n_mid = int(frame.max())  # mid-frame instants k + 1/2, k = 0 .. F − 2
+    if n_mid < 2:
+        raise ValueError("the tracks span fewer than three frames")
+    step = (codes[1:] == codes[:-1]) & (frame[1:] - frame[:-1] == 1)
+    b = track_bin[codes[:-1][step]]
+    k = frame[:-1][step]
+    v = (x[1:] - x[:-1])[step] * fps
+    keep = b >= 0
+    idx = k[keep] * n_bins + b[keep]
+    v = v[keep]
+    size = n_mid * n_bins
+    n = np.bincount(idx, minlength=size).reshape(n_mid, n_bins)
+    s1 = np.bincount(idx, weights=v, minlength=size).reshape(n_mid, n_bins)
+    s2 = np.bincount(idx, weights=v * v, minlength=size).reshape(n_mid, n_bins)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        vx = np.where(n > 0, s1 / n, np.nan)
+        vx_rms = np.where(n > 0, np.sqrt(np.maximum(s2 / n - vx**2, 0.0)), np.nan)
+    populated = np.mean(n > 0, axis=0) > 0.5
+    if populated.sum() < max(2, n_bins // 2):
+        raise ValueError(
+            f"too few tracked bubbles in the gap: only {int(populated.sum())} of {n_bins} bins "
+            "have a velocity in most frames (check wall_rows, the diameters and the search range)"
+        )
+
+    time = (np.arange(n_mid) + 0.5) / fps + phase0 / omega
+    period = 2 * math.pi / omega
+    if time[-1] - time[0] < period:
+        raise ValueError(
+            f"the video spans {(time[-1] - time[0]) / period:.2f} periods of the drive; need >= 1"
+        )
+
+    # displacement: trapezoidal integral of the bin's mean velocity
+    ux = np.zeros_like(vx)
+    ux[1:] = np.cumsum(0.5 * (vx[1:] + vx[:-1]) / fps, axis=0)
+
+    # velocity at the instants of maximal paddle velocity, t_p = 2πp/ω
+    cycles = np.arange(math.ceil(time[0] / period), math.floor(time[-1] / period) + 1)
+    t_peak = cycles * period
+    vx_peak, vx_peak_rms = _interpolate(time, t_peak, vx), _interpolate(time, t_peak, vx_rms)
+
+    v_rms = _rms_over_time(vx)
+    mm, mms = {"units": "mm"}, {"units": "mm/s"}
+    ds = xr.Dataset(
+        {
+            "y_lo": ("bin", edges[:-1], mm),
+            "y_hi": ("bin", edges[1:], mm),
+            "count": ("bin", count, {"meaning": "tracks whose mean height lies in the bin"}),
+            "ux": (("time", "bin"), ux, {**mm, "meaning": "integral of vx since the first time"}),
+            "vx": (("time", "bin"), vx, mms),
+            "vx_rms": (("time", "bin"), vx_rms, {**mms, "meaning": "rms within the bin"}),
+            "vx_count": (("time", "bin"), n, {"meaning": "velocity samples in the bin"}),
+            "vx_peak": (("cycle", "bin"), vx_peak, mms),
+            "vx_peak_rms": (("cycle", "bin"), vx_peak_rms, mms),
+            "wall_x": ("time", amplitude_mm * np.sin(omega * time), mm),
+            "wall_vx": ("time", amplitude_mm * omega * np.cos(omega * time), mms),
+            "v_rms": ("bin", v_rms, {**mms, "meaning": "rms over time of vx about its mean"}),
+            "v_mag": ("bin", math.sqrt(2.0) * v_rms, {**mms, "meaning": "sqrt(2) v_rms"}),
+        },
+        coords={
+            "time": ("time", time, {"units": "s", "meaning": "paddle at A sin(omega t)"}),
+            "bin": ("bin", np.arange(n_bins)),
+            "y": ("bin", 0.5 * (edges[:-1] + edges[1:]), {**mm, "meaning": "above y = 0"}),
+            "cycle": ("cycle", cycles),
+            "t_cycle": ("cycle", t_peak, {"units": "s"}),
+        },
+        attrs={
+            "protocol": "oscillatory",
+            "source": source,
+            "omega": float(omega),
+            "amplitude": float(amplitude_mm),
+            "Ly": Ly,
+            "fps": float(fps),
+            "mm_per_px": float(acquisition.mm_per_px),
+            "wall_rows": [float(r) for r in acquisition.wall_rows],
+            "phase0": float(phase0),
+            "n_bins": n_bins,
+            "bin_height": Ly / n_bins,
+            "n_tracks": n_tracks,
+            "length_unit": "mm",
+            "time_unit": "s",
+            "binning": "Lagrangian: each track in the bin of its mean height",
+            "foamshear_version": __version__,
+        },
+    )
+    return ds
+
+
+def _interpolate(t: NDArray, t_new: NDArray, values: NDArray) -> NDArray[np.float64]:
+    """Linear interpolation along axis 0 (NaN where a neighbour is NaN)."""
+    j = np.clip(np.searchsorted(t, t_new, side="right") - 1, 0, len(t) - 2)
+    w = ((t_new - t[j]) / (t[j + 1] - t[j]))[:, None]
+    return (1.0 - w) * values[j] + w * values[j + 1]
+
+
+def _rms_over_time(values: NDArray[np.float64]) -> NDArray[np.float64]:
+    """√⟨(v − ⟨v⟩)²⟩ over axis 0, ignoring NaN (NaN for an all-NaN column)."""
+    finite = np.isfinite(values)
+    n = finite.sum(axis=0)
+    filled = np.where(finite, values, 0.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = filled.sum(axis=0) / n
+        dev = np.where(finite, values - mean, 0.0)
+        return np.where(n > 0, np.sqrt((dev**2).sum(axis=0) / n), np.nan)

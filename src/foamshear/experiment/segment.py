@@ -1,0 +1,237 @@
+"""Locating bubbles in raft images.
+
+Two methods, both on the background-corrected image c = I / G_s ∗ I (I the frame, G_s ∗ I its
+Gaussian blur over s = 2 large-bubble diameters: uneven illumination is multiplicative, so it
+divides out):
+
+* ``"threshold"`` (default): smooth c lightly, threshold it (Otsu), and take each connected bright
+  region — a bubble's interior, ringed by its dark border — as one bubble.  Its position is the
+  centroid weighted by c − threshold, its apparent diameter that of a disk of the same area; regions
+  smaller than ``min_area_px`` or larger than ``max_area_px`` are dropped, and so are regions
+  touching the frame's edge (their centroids would be biased).
+* ``"trackpy"``: trackpy's local-maximum search and centroid refinement
+  (``trackpy.find.grey_dilation``, ``trackpy.refine.refine_com``), tuned for the two bubble sizes:
+  first with the large diameter, then with the small one, dropping small features that fall inside
+  a large bubble.
+
+Positions are image coordinates (x = column, y = row, px; y grows downwards), as trackpy's.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+from numpy.typing import NDArray
+from scipy import ndimage
+from scipy.spatial import cKDTree
+from skimage.filters import threshold_otsu
+
+__all__ = ["FEATURE_COLUMNS", "Segmentation", "locate_bubbles", "locate_frames"]
+
+FEATURE_COLUMNS = ("frame", "x", "y", "area_px", "diameter_px", "large")
+
+
+@dataclass(frozen=True)
+class Segmentation:
+    """Settings of the bubble finder.
+
+    Parameters
+    ----------
+    small_diameter_px, large_diameter_px : float
+        Expected diameters of the two bubble species, px.
+    method : {"threshold", "trackpy"}
+    smoothing_px : float
+        Gaussian smoothing before thresholding, px.
+    min_area_px, max_area_px : float or None
+        Accepted area range of a bright region, px²; None: π/4 (0.35 d_small)² and π/4 (1.3
+        d_large)².
+    exclude_edge : bool
+        Drop bubbles whose bright region touches the frame's edge.
+    """
+
+    small_diameter_px: float
+    large_diameter_px: float
+    method: str = "threshold"
+    smoothing_px: float = 0.5
+    min_area_px: float | None = None
+    max_area_px: float | None = None
+    exclude_edge: bool = True
+
+    def __post_init__(self) -> None:
+        if not 3.0 <= self.small_diameter_px <= self.large_diameter_px:
+            raise ValueError(
+                "small_diameter_px must be >= 3 px and <= large_diameter_px, got "
+                f"{self.small_diameter_px} and {self.large_diameter_px}"
+            )
+        if self.method not in ("threshold", "trackpy"):
+            raise ValueError(f"method must be 'threshold' or 'trackpy', got {self.method!r}")
+        if self.smoothing_px < 0:
+            raise ValueError(f"smoothing_px must be >= 0, got {self.smoothing_px}")
+
+    @property
+    def area_range(self) -> tuple[float, float]:
+        """(min, max) accepted area of a bright region, px²."""
+        lo = self.min_area_px
+        hi = self.max_area_px
+        if lo is None:
+            lo = math.pi / 4 * (0.35 * self.small_diameter_px) ** 2
+        if hi is None:
+            hi = math.pi / 4 * (1.3 * self.large_diameter_px) ** 2
+        return float(lo), float(hi)
+
+    @property
+    def size_threshold_px(self) -> float:
+        """Apparent diameter above which a bubble is counted as large, px."""
+        return 0.4 * (self.small_diameter_px + self.large_diameter_px)
+
+
+def _corrected(frame: NDArray[np.float64], seg: Segmentation) -> NDArray[np.float64]:
+    """Background-corrected image I / (G_s ∗ I), s = 2 large diameters."""
+    background = _background(frame, 2.0 * seg.large_diameter_px)
+    c = frame / np.maximum(background, 1e-6)
+    if seg.smoothing_px > 0:
+        c = ndimage.gaussian_filter(c, seg.smoothing_px, mode="reflect")
+    return c
+
+
+def _background(frame: NDArray[np.float64], sigma: float) -> NDArray[np.float64]:
+    """Gaussian blur G_σ ∗ I over a large σ, computed on a grid coarsened by ≈ σ/4 and interpolated
+    back (bilinear): the blur leaves nothing finer than σ, so the coarse grid loses nothing of
+    it."""
+    f = max(1, int(sigma // 4))
+    if f == 1:
+        return ndimage.gaussian_filter(frame, sigma, mode="reflect")
+    h, w = frame.shape
+    ph, pw = -h % f, -w % f
+    padded = np.pad(frame, ((0, ph), (0, pw)), mode="edge")
+    coarse = padded.reshape(padded.shape[0] // f, f, padded.shape[1] // f, f).mean(axis=(1, 3))
+    coarse = ndimage.gaussian_filter(coarse, sigma / f, mode="reflect")
+    rows = (np.arange(h) + 0.5) / f - 0.5
+    cols = (np.arange(w) + 0.5) / f - 0.5
+    rr, cc = np.meshgrid(rows, cols, indexing="ij")
+    return ndimage.map_coordinates(coarse, [rr, cc], order=1, mode="nearest")
+
+
+def locate_bubbles(frame: NDArray[np.float64], seg: Segmentation) -> pd.DataFrame:
+    """Find the bubbles in one frame.
+
+    Parameters
+    ----------
+    frame : ndarray, shape (H, W)
+        Grayscale image, bubbles bright with dark borders.
+    seg : Segmentation
+
+    Returns
+    -------
+    DataFrame
+        Columns ``x``, ``y`` (image column and row, px), ``area_px``, ``diameter_px`` (apparent),
+        ``large`` (bool).
+    """
+    image = np.asarray(frame, dtype=float)
+    if image.ndim != 2:
+        raise ValueError(f"frame must be 2-D, got shape {image.shape}")
+    c = _corrected(image, seg)
+    if seg.method == "threshold":
+        return _locate_threshold(c, seg)
+    return _locate_trackpy(c, seg)
+
+
+def _locate_threshold(c: NDArray[np.float64], seg: Segmentation) -> pd.DataFrame:
+    if np.ptp(c) <= 0:
+        return _empty()
+    thr = threshold_otsu(c)
+    mask = c > thr
+    labels, n = ndimage.label(mask)
+    if n == 0:
+        return _empty()
+    index = np.arange(1, n + 1)
+    area = ndimage.sum_labels(mask, labels, index)
+    weight = np.where(mask, c - thr, 0.0)
+    rows, cols = np.indices(c.shape)
+    w = ndimage.sum_labels(weight, labels, index)
+    row = ndimage.sum_labels(weight * rows, labels, index) / w
+    col = ndimage.sum_labels(weight * cols, labels, index) / w
+    keep = (area >= seg.area_range[0]) & (area <= seg.area_range[1])
+    if seg.exclude_edge:
+        edge = np.unique(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]]))
+        keep &= ~np.isin(index, edge)
+    diameter = 2.0 * np.sqrt(area / math.pi)
+    return pd.DataFrame(
+        {
+            "x": col[keep],
+            "y": row[keep],
+            "area_px": area[keep],
+            "diameter_px": diameter[keep],
+            "large": diameter[keep] > seg.size_threshold_px,
+        }
+    )
+
+
+def _locate_trackpy(c: NDArray[np.float64], seg: Segmentation) -> pd.DataFrame:
+    from trackpy.find import grey_dilation
+    from trackpy.refine import refine_com
+
+    found = []
+    for diameter, large in ((seg.large_diameter_px, True), (seg.small_diameter_px, False)):
+        radius = max(1, round(0.3 * diameter))
+        blurred = ndimage.gaussian_filter(c, 0.15 * diameter)
+        coords = grey_dilation(blurred, separation=0.7 * diameter, percentile=50, margin=radius)
+        if len(coords) == 0:
+            continue
+        refined = refine_com(c, blurred, radius=radius, coords=coords)
+        # keep maxima that stand above the borders around them: bright plateau of the right size
+        size_ok = refined["size"].to_numpy() > 0.18 * diameter
+        table = pd.DataFrame(
+            {
+                "x": refined["x"].to_numpy()[size_ok],
+                "y": refined["y"].to_numpy()[size_ok],
+                "area_px": np.full(int(size_ok.sum()), math.pi / 4 * diameter**2),
+                "diameter_px": np.full(int(size_ok.sum()), diameter),
+                "large": large,
+            }
+        )
+        found.append(table)
+    if not found:
+        return _empty()
+    if len(found) == 2 and len(found[0]) and len(found[1]):
+        big, small = found
+        tree = cKDTree(big[["x", "y"]].to_numpy())
+        dist, _ = tree.query(small[["x", "y"]].to_numpy())
+        found[1] = small[dist > 0.5 * seg.large_diameter_px]
+    return pd.concat(found, ignore_index=True)
+
+
+def _empty() -> pd.DataFrame:
+    return pd.DataFrame(
+        {
+            "x": np.empty(0),
+            "y": np.empty(0),
+            "area_px": np.empty(0),
+            "diameter_px": np.empty(0),
+            "large": np.empty(0, dtype=bool),
+        }
+    )
+
+
+def locate_frames(frames: Sequence[NDArray[np.float64]], seg: Segmentation) -> pd.DataFrame:
+    """Locate the bubbles in every frame.
+
+    Returns
+    -------
+    DataFrame
+        Columns :data:`FEATURE_COLUMNS`, ``frame`` the index in ``frames``.
+    """
+    tables = []
+    for k in range(len(frames)):
+        table = locate_bubbles(frames[k], seg)
+        table.insert(0, "frame", k)
+        tables.append(table)
+    if not tables:
+        raise ValueError("no frame to locate bubbles in")
+    out = pd.concat(tables, ignore_index=True)
+    out["frame"] = out["frame"].astype(np.int64)
+    return out
