@@ -20,6 +20,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+import xarray as xr
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
@@ -230,6 +231,18 @@ class ComplexModulus:
         )
         return np.imag(self.A * 1j * w * np.exp(1j * w * tt) * self.shape(yy, w))
 
+    def stress(self, y: ArrayLike, t: ArrayLike, omega: ArrayLike) -> NDArray[np.float64]:
+        """Shear stress Σ_xy(y, t) = Im[G*(ω) A e^{iωt} k cos(ky)/sin(kL_y)] (ε/σ²), broadcast.
+
+        At y = L_y this is the stress the driven wall feels (the Run's ``shear_stress_wall``).
+        """
+        yy, tt, w = np.broadcast_arrays(
+            _checks.y_array(y, self.Ly), _checks.time_array(t), _checks.omega_array(omega)
+        )
+        k = self.wavenumber(w)
+        dF = _solution.strain_function(yy, k, self.Ly)
+        return np.imag(self.complex_modulus(w) * self.A * np.exp(1j * w * tt) * dF)
+
     def local_phase(self, y: ArrayLike, omega: ArrayLike) -> NDArray[np.float64]:
         """Local phase δ(y) = -arg[sin(ky)/sin(kL_y)] (rad), δ(L_y) = 0, positive = lag.
 
@@ -250,6 +263,59 @@ class ComplexModulus:
         t = 0 is when the wall velocity Aω cos(ωt) is maximal (dimensionless, broadcast).
         """
         return np.real(self.shape(y, omega))
+
+    def as_run(
+        self,
+        omega: float,
+        n_bins: int = 16,
+        cycles: int = 15,
+        n_phase: int = 64,
+        transient_cycles: int = 5,
+    ) -> xr.Dataset:
+        """The exact solution sampled as an oscillatory Run dataset (ARCHITECTURE schema).
+
+        Bins are ``n_bins`` equal slabs of [0, L_y]; each bin's value is the field at its
+        centre.  Times are ``n_phase`` samples per period over ``cycles`` periods starting at
+        t = transient_cycles·2π/ω.  Provides ``time``, ``y``, ``y_lo``, ``y_hi``, ``cycle``,
+        ``ux``, ``vx`` (time, bin), ``vx_peak`` (cycle, bin), ``wall_x``, ``wall_vx`` and
+        ``shear_stress_wall`` (time), and the attributes ``protocol``, ``omega``, ``amplitude``,
+        ``Ly``, ``cycles``, ``transient_cycles``, ``n_phase``, ``bin_height``, ``source``.
+        """
+        w = float(_checks.omega_array(omega))
+        if min(int(n_bins), int(cycles), int(n_phase)) < 1 or int(transient_cycles) < 0:
+            raise ValueError("n_bins, cycles, n_phase must be >= 1 and transient_cycles >= 0")
+        period = 2 * math.pi / w
+        edges = np.linspace(0.0, self.Ly, int(n_bins) + 1)
+        y = 0.5 * (edges[1:] + edges[:-1])
+        p = np.arange(int(transient_cycles), int(transient_cycles) + int(cycles))
+        t = (int(transient_cycles) + np.arange(int(cycles) * int(n_phase)) / n_phase) * period
+        ux = self.displacement(y[None, :], t[:, None], w)
+        vx = self.velocity(y[None, :], t[:, None], w)
+        vx_peak = self.velocity(y[None, :], (p * period)[:, None], w)
+        return xr.Dataset(
+            {
+                "y_lo": ("bin", edges[:-1]),
+                "y_hi": ("bin", edges[1:]),
+                "ux": (("time", "bin"), ux),
+                "vx": (("time", "bin"), vx),
+                "vx_peak": (("cycle", "bin"), vx_peak),
+                "wall_x": ("time", self.A * np.sin(w * t)),
+                "wall_vx": ("time", self.A * w * np.cos(w * t)),
+                "shear_stress_wall": ("time", self.stress(self.Ly, t, w)),
+            },
+            coords={"time": t, "y": ("bin", y), "cycle": p, "t_cycle": ("cycle", p * period)},
+            attrs={
+                "protocol": "oscillatory",
+                "omega": w,
+                "amplitude": self.A,
+                "Ly": self.Ly,
+                "cycles": int(cycles),
+                "transient_cycles": int(transient_cycles),
+                "n_phase": int(n_phase),
+                "bin_height": self.Ly / int(n_bins),
+                "source": repr(self),
+            },
+        )
 
     # ----------------------------------------------------------------- profile shape
     def profile_deviation(

@@ -1,0 +1,315 @@
+"""Plots of the analysis results (local phase, profiles, Δ(ω), flow curve, moduli).
+
+Every function takes arrays and an optional ``ax`` and returns the Axes.  `new_figure` and
+`save_figure` make and write publication-sized figures (PDF and PNG).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from numpy.typing import ArrayLike
+
+__all__ = [
+    "MARKERS",
+    "new_figure",
+    "plot_flow_curve",
+    "plot_local_phase",
+    "plot_moduli",
+    "plot_phase_crossover",
+    "plot_profile_shape",
+    "plot_total_phase",
+    "plot_velocity_profile",
+    "save_figure",
+]
+
+#: Marker sequence of the paper's figures: squares, circles, up/down triangles, diamonds, ...
+MARKERS = ("s", "o", "^", "v", "D", "<", ">", "p", "h", "*")
+
+_STYLE: Any = {
+    "font.size": 9,
+    "axes.labelsize": 10,
+    "axes.titlesize": 10,
+    "legend.fontsize": 8,
+    "xtick.labelsize": 8.5,
+    "ytick.labelsize": 8.5,
+    "lines.linewidth": 1.2,
+    "lines.markersize": 4.5,
+    "axes.linewidth": 0.8,
+    "xtick.direction": "in",
+    "ytick.direction": "in",
+    "xtick.top": True,
+    "ytick.right": True,
+    "legend.frameon": False,
+    "savefig.dpi": 200,
+    "mathtext.fontset": "cm",
+}
+
+
+def new_figure(
+    nrows: int = 1, ncols: int = 1, width: float = 3.4, height: float | None = None
+) -> tuple[Figure, np.ndarray]:
+    """A figure (width in inches, single-column default) and its array of Axes."""
+    with plt.rc_context(_STYLE):
+        h = height if height is not None else 2.7 * nrows
+        fig, axes = plt.subplots(
+            nrows, ncols, figsize=(width, h), squeeze=False, layout="constrained"
+        )
+    for ax in axes.flat:
+        _style(ax)
+    return fig, axes
+
+
+def save_figure(fig: Figure, stem: Path | str) -> list[Path]:
+    """Write ``stem``.pdf and ``stem``.png; close the figure; return the two paths."""
+    stem = Path(stem)
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    paths = [stem.with_suffix(".pdf"), stem.with_suffix(".png")]
+    with plt.rc_context(_STYLE):
+        for p in paths:
+            fig.savefig(p)
+    plt.close(fig)
+    return paths
+
+
+def _style(ax: Axes) -> None:
+    ax.tick_params(direction="in", top=True, right=True, which="both")
+
+
+def _axes(ax: Axes | None) -> Axes:
+    if ax is not None:
+        return ax
+    _, axes = new_figure()
+    a: Axes = axes[0, 0]
+    return a
+
+
+def plot_local_phase(
+    y: ArrayLike,
+    delta: ArrayLike,
+    delta_err: ArrayLike | None = None,
+    ax: Axes | None = None,
+    mark: tuple[float, float] | None = None,
+    Delta: float | None = None,
+    label: str | None = None,
+) -> Axes:
+    """Local phase δ (rad) against height y (σ); ``mark`` = (y_bottom, y_top) bins of Δ."""
+    ax = _axes(ax)
+    yy, d = np.asarray(y, float), np.asarray(delta, float)
+    err = None if delta_err is None else np.asarray(delta_err, float)
+    ax.errorbar(d, yy, xerr=err, fmt="o-", ms=3.5, capsize=1.5, label=label)
+    ax.axvline(0.0, color="0.6", lw=0.6, ls=":")
+    if mark is not None:
+        for yb in mark:
+            i = int(np.argmin(np.abs(yy - yb)))
+            ax.plot(d[i], yy[i], "s", mfc="none", mec="C3", ms=8)
+    if Delta is not None:
+        ax.set_title(f"Δ = {Delta:.3g} rad")
+    ax.set_xlabel(r"local phase $\delta$ (rad)")
+    ax.set_ylabel(r"$y$ ($\sigma$)")
+    if label:
+        ax.legend()
+    return ax
+
+
+def plot_velocity_profile(
+    y_over_Ly: ArrayLike,
+    profile: ArrayLike,
+    profile_err: ArrayLike | None = None,
+    ax: Axes | None = None,
+    label: str | None = None,
+    marker: str = "o",
+    linear: bool = True,
+    line: bool = False,
+) -> Axes:
+    """Normalised profile v_x(y)/v_x(L_y) (horizontal) against y/L_y (vertical)."""
+    ax = _axes(ax)
+    s, f = np.asarray(y_over_Ly, float), np.asarray(profile, float)
+    err = None if profile_err is None else np.asarray(profile_err, float)
+    if linear and not any(ln.get_gid() == "linear-profile" for ln in ax.lines):
+        ax.plot([0, 1], [0, 1], color="0.5", lw=0.8, ls="--", zorder=0, gid="linear-profile")
+    fmt = marker + ("-" if line else "")
+    ax.errorbar(f, s, xerr=err, fmt=fmt, capsize=1.5, mfc="none", label=label)
+    ax.set_xlabel(r"$v_x(y)/v_x(L_y)$")
+    ax.set_ylabel(r"$y/L_y$")
+    ax.set_ylim(0, 1.02)
+    if label:
+        ax.legend(loc="upper left")
+    return ax
+
+
+def plot_profile_shape(
+    omega: ArrayLike,
+    max_abs_deviation: ArrayLike,
+    max_below: ArrayLike,
+    tau: float,
+    omega_nl: float,
+    omega_d: float,
+    ax: Axes | None = None,
+) -> Axes:
+    """max|f - y/L_y| and max(y/L_y - f) against ω with τ, ω_nl and ω_d."""
+    ax = _axes(ax)
+    w = np.asarray(omega, float)
+    ax.plot(w, max_abs_deviation, "o-", label=r"$\max_y |f - y/L_y|$")
+    ax.plot(w, np.maximum(np.asarray(max_below, float), 1e-6), "s-", mfc="none",
+            label=r"$\max_y (y/L_y - f)$")  # fmt: skip
+    ax.axhline(tau, color="0.4", lw=0.8, ls="--", label=rf"$\tau = {tau:g}$")
+    for value, name, color in ((omega_nl, r"\omega_{nl}", "C2"), (omega_d, r"\omega_d", "C3")):
+        if math.isfinite(value):
+            ax.axvline(value, color=color, lw=0.8, ls=":", label=rf"${name} = {value:.3g}$")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"$\omega$ ($\tau^{-1}$)")
+    ax.set_ylabel("profile deviation")
+    ax.legend()
+    return ax
+
+
+def _symlog_threshold(values: np.ndarray) -> float:
+    nz = np.abs(values[np.isfinite(values) & (values != 0)])
+    if nz.size == 0:
+        return 1e-3
+    return float(10.0 ** math.floor(math.log10(nz.min())))
+
+
+def plot_total_phase(
+    omega: ArrayLike,
+    Delta: ArrayLike,
+    Delta_err: ArrayLike | None = None,
+    ax: Axes | None = None,
+    label: str | None = None,
+    marker: str = "o",
+) -> Axes:
+    """Δ(ω) on a log ω axis and a symlog Δ axis, so that negative Δ stay visible."""
+    ax = _axes(ax)
+    w, d = np.asarray(omega, float), np.asarray(Delta, float)
+    err = None if Delta_err is None else np.asarray(Delta_err, float)
+    if err is not None and not np.any(np.isfinite(err)):
+        err = None
+    pos = d > 0
+    ax.errorbar(w[pos], d[pos], yerr=None if err is None else err[pos], fmt=marker, capsize=1.5,
+                label=label)  # fmt: skip
+    if np.any(~pos):
+        ax.errorbar(w[~pos], d[~pos], yerr=None if err is None else err[~pos], fmt=marker,
+                    mfc="none", color="C3", capsize=1.5, label=r"$\Delta \leq 0$")  # fmt: skip
+    ax.set_xscale("log")
+    ax.set_yscale("symlog", linthresh=_symlog_threshold(d))
+    ax.axhline(0.0, color="0.6", lw=0.6)
+    ax.set_xlabel(r"$\omega$ ($\tau^{-1}$)")
+    ax.set_ylabel(r"$\Delta$ (rad)")
+    if label or np.any(~pos):
+        ax.legend()
+    return ax
+
+
+def plot_phase_crossover(
+    omega: ArrayLike,
+    Delta: ArrayLike,
+    Delta_err: ArrayLike | None,
+    omega_p: float,
+    Delta_p: float,
+    n: float,
+    m: float,
+    kappa: float = 0.0,
+    ax: Axes | None = None,
+) -> Axes:
+    """Δ(ω) (symlog) with the two fitted power laws, the fitted curve and ω_p."""
+    ax = plot_total_phase(omega, Delta, Delta_err, ax=ax, label="data")
+    w = np.asarray(omega, float)
+    grid = np.geomspace(w.min(), w.max(), 200)
+    lo, hi = grid[grid <= omega_p * 3], grid[grid >= omega_p / 3]
+    ax.plot(
+        lo, Delta_p * (lo / omega_p) ** n, "--", color="C0", lw=1, label=rf"$\omega^{{{n:.2f}}}$"
+    )
+    ax.plot(
+        hi, Delta_p * (hi / omega_p) ** m, "-", color="C1", lw=1, label=rf"$\omega^{{{m:.2f}}}$"
+    )
+    if kappa > 0:
+        s = np.log(grid / omega_p)
+        fit = Delta_p * np.exp(n * s - kappa * np.logaddexp(0.0, (n - m) * s / kappa))
+        ax.plot(grid, fit, color="0.3", lw=0.8, alpha=0.7, label="fit")
+    ax.axvline(omega_p, color="C2", lw=0.8, ls=":", label=rf"$\omega_p = {omega_p:.3g}$")
+    ax.legend()
+    return ax
+
+
+def plot_flow_curve(
+    shear_rate: ArrayLike,
+    stress: ArrayLike,
+    stress_err: ArrayLike | None = None,
+    usable: ArrayLike | None = None,
+    power_law: tuple[float, float] | None = None,
+    n_high: int | None = None,
+    deviation: float = 0.1,
+    gamma_dot_c: float = math.nan,
+    herschel_bulkley: tuple[float, float, float] | None = None,
+    ax: Axes | None = None,
+) -> Axes:
+    """Σ(γ̇) log–log with the high-rate power law (±deviation band), γ̇_c and a HB fit."""
+    ax = _axes(ax)
+    g, s = np.asarray(shear_rate, float), np.asarray(stress, float)
+    err = None if stress_err is None else np.asarray(stress_err, float)
+    if err is not None and not np.any(np.isfinite(err)):
+        err = None
+    ok = np.ones(g.shape, bool) if usable is None else np.asarray(usable, bool)
+    ax.errorbar(g[ok], s[ok], yerr=None if err is None else err[ok], fmt="o", capsize=1.5,
+                label=r"$\Sigma_{xy}$ (wall)")  # fmt: skip
+    if np.any(~ok):
+        ax.plot(g[~ok], np.abs(s[~ok]), "x", color="C3", label="excluded")
+    grid = np.geomspace(g.min(), g.max(), 200)
+    if power_law is not None and all(math.isfinite(v) for v in power_law):
+        K, a = power_law
+        pl = K * grid**a
+        lab = rf"$\propto \dot\gamma^{{{a:.2f}}}$" + (f" (top {n_high})" if n_high else "")
+        ax.plot(grid, pl, "-", color="C1", lw=1, label=lab)
+        ax.fill_between(grid, pl * (1 - deviation), pl * (1 + deviation), color="C1", alpha=0.15,
+                        lw=0)  # fmt: skip
+    if herschel_bulkley is not None and all(math.isfinite(v) for v in herschel_bulkley):
+        sy, K, n = herschel_bulkley
+        ax.plot(grid, sy + K * grid**n, ":", color="0.3", lw=1, label="Herschel–Bulkley")
+    if math.isfinite(gamma_dot_c):
+        ax.axvline(gamma_dot_c, color="C2", lw=0.8, ls="--",
+                   label=rf"$\dot\gamma_c = {gamma_dot_c:.2g}$")  # fmt: skip
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"$\dot\gamma$ ($\tau^{-1}$)")
+    ax.set_ylabel(r"$\Sigma_{xy}$ ($\epsilon/\sigma^2$)")
+    ax.legend()
+    return ax
+
+
+def plot_moduli(
+    omega: ArrayLike,
+    G_storage: ArrayLike,
+    G_loss: ArrayLike,
+    G_storage_err: ArrayLike | None = None,
+    G_loss_err: ArrayLike | None = None,
+    ax: Axes | None = None,
+) -> Axes:
+    """G'(ω) and G''(ω) on log–log axes (non-positive values left out, and said so)."""
+    ax = _axes(ax)
+    w = np.asarray(omega, float)
+    for vals, errs, name, mk in (
+        (G_storage, G_storage_err, "G'", "o"),
+        (G_loss, G_loss_err, "G''", "s"),
+    ):
+        v = np.asarray(vals, float)
+        e = None if errs is None else np.asarray(errs, float)
+        pos = v > 0
+        ax.errorbar(w[pos], v[pos], yerr=None if e is None else e[pos], fmt=mk + "-", capsize=1.5,
+                    mfc="none" if mk == "s" else None, label=f"${name}$")  # fmt: skip
+        if np.any(~pos):
+            ax.text(0.02, 0.02, f"{name} ≤ 0 at {np.count_nonzero(~pos)} ω not shown",
+                    transform=ax.transAxes, fontsize=7)  # fmt: skip
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"$\omega$ ($\tau^{-1}$)")
+    ax.set_ylabel(r"modulus ($\epsilon/\sigma^2$)")
+    ax.legend()
+    return ax
