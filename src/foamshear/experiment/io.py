@@ -2,10 +2,12 @@
 
 Frames are read lazily and handed out as grayscale float64 images in [0, 1], shape (H, W).  Sources:
 
-* a folder of images (PNG, TIFF, JPEG, BMP), in the sorted order of their names;
+* a folder of images (PNG, TIFF, JPEG, BMP; read with Pillow or tifffile), in the sorted order of
+  their names;
 * a multi-page TIFF (one frame per page, read with tifffile);
-* any other file that imageio can open as a sequence (GIF always; MP4/AVI once imageio's ffmpeg or
-  pyav plugin is installed — foamshear does not install them);
+* an animated GIF (read with Pillow);
+* any other file that imageio can open as a sequence (MP4/AVI once imageio's ffmpeg or pyav plugin
+  is installed — foamshear does not install them);
 * an in-memory array of shape (F, H, W) or (F, H, W, 3|4).
 
 Tracked-position tables follow trackpy's conventions: one row per bubble per frame, columns
@@ -17,6 +19,7 @@ Every bad input raises a ValueError with one line that names it.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import overload
@@ -24,6 +27,7 @@ from typing import overload
 import imageio.v3 as iio
 import numpy as np
 import pandas as pd
+import PIL.Image
 import tifffile
 from numpy.typing import NDArray
 
@@ -147,6 +151,8 @@ def read_frames(source: str | Path | NDArray) -> FrameStack:
         return _folder_stack(path)
     if path.suffix.lower() in _TIFF_SUFFIXES:
         return _tiff_stack(path)
+    if path.suffix.lower() == ".gif":
+        return _gif_stack(path)
     return _imageio_stack(path)
 
 
@@ -158,32 +164,49 @@ def _array_stack(array: NDArray) -> FrameStack:
     return FrameStack("<array>", a.shape[0], first.shape, lambda i: _to_gray(a[i], f"frame {i}"))
 
 
+def _probe_image(path: Path) -> tuple[int, int]:
+    """(H, W) of a single image from its header (tifffile for TIFF, Pillow otherwise)."""
+    try:
+        if path.suffix.lower() in _TIFF_SUFFIXES:
+            with tifffile.TiffFile(path) as tif:
+                shape = tif.pages[0].shape
+            return int(shape[0]), int(shape[1])
+        with PIL.Image.open(path) as im:
+            return int(im.height), int(im.width)
+    except Exception as err:  # any decoder failure is a corrupt or unreadable image
+        raise ValueError(f"cannot read image {str(path)!r}: {_first_line(err)}") from None
+
+
+def _read_image(path: Path) -> NDArray:
+    try:
+        if path.suffix.lower() in _TIFF_SUFFIXES:
+            return np.asarray(tifffile.imread(path, key=0))
+        with PIL.Image.open(path) as im:
+            return _pil_pixels(im)
+    except Exception as err:
+        raise ValueError(f"cannot read image {str(path)!r}: {_first_line(err)}") from None
+
+
+def _pil_pixels(im: PIL.Image.Image) -> NDArray:
+    if im.mode in ("1", "P", "PA", "LA"):
+        im = im.convert("L")
+    return np.asarray(im)
+
+
 def _folder_stack(path: Path) -> FrameStack:
     files = sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
     if not files:
         raise ValueError(f"folder {str(path)!r} holds no image ({', '.join(IMAGE_SUFFIXES)})")
-    shapes = []
-    for f in files:
-        try:
-            shape = iio.improps(f).shape
-        except Exception as err:  # any decoder failure is a corrupt or unreadable image
-            raise ValueError(f"cannot read image {str(f)!r}: {_first_line(err)}") from None
-        shapes.append(tuple(shape[:2]))
+    shapes = [_probe_image(f) for f in files]
     for f, shape in zip(files, shapes, strict=True):
         if shape != shapes[0]:
             raise ValueError(
                 f"frames differ in size: {files[0].name!r} is {shapes[0][0]}×{shapes[0][1]} px, "
                 f"{f.name!r} is {shape[0]}×{shape[1]} px"
             )
-
-    def reader(i: int) -> NDArray[np.float64]:
-        try:
-            data = iio.imread(files[i])
-        except Exception as err:
-            raise ValueError(f"cannot read image {str(files[i])!r}: {_first_line(err)}") from None
-        return _to_gray(data, str(files[i]))
-
-    return FrameStack(str(path), len(files), (int(shapes[0][0]), int(shapes[0][1])), reader)
+    return FrameStack(
+        str(path), len(files), shapes[0], lambda i: _to_gray(_read_image(files[i]), str(files[i]))
+    )
 
 
 def _tiff_stack(path: Path) -> FrameStack:
@@ -212,18 +235,50 @@ def _tiff_stack(path: Path) -> FrameStack:
     return FrameStack(str(path), len(shapes), (int(hw[0][0]), int(hw[0][1])), reader)
 
 
-def _imageio_stack(path: Path) -> FrameStack:
+def _gif_stack(path: Path) -> FrameStack:
     try:
-        props = iio.improps(path, index=...)  # type: ignore[arg-type]  # ... = all frames
+        with PIL.Image.open(path) as im:
+            n, shape = int(getattr(im, "n_frames", 1)), (int(im.height), int(im.width))
     except Exception as err:
         raise ValueError(f"cannot read video {str(path)!r}: {_first_line(err)}") from None
+
+    def reader(i: int) -> NDArray[np.float64]:
+        try:
+            with PIL.Image.open(path) as im:
+                im.seek(i)
+                data = _pil_pixels(im)
+        except Exception as err:
+            raise ValueError(
+                f"cannot read frame {i} of {str(path)!r}: {_first_line(err)}"
+            ) from None
+        return _to_gray(data, f"{path}[{i}]")
+
+    return FrameStack(str(path), n, shape, reader)
+
+
+def _imageio_stack(path: Path) -> FrameStack:
+    """Any other video: through imageio (needs its ffmpeg or pyav plugin for MP4/AVI)."""
+
+    def call(index):
+        # imageio tries every legacy plugin on an unknown file, some of which warn as they go
+        with warnings.catch_warnings(), open(path, "rb") as fh:
+            warnings.simplefilter("ignore", DeprecationWarning)
+            return index(fh)
+
+    try:
+        props = call(lambda fh: iio.improps(fh, extension=path.suffix, index=...))  # type: ignore[arg-type]
+    except Exception as err:
+        raise ValueError(
+            f"cannot read video {str(path)!r}: {_first_line(err)} (MP4/AVI need imageio's ffmpeg "
+            "or pyav plugin; a folder of images or a multi-page TIFF needs none)"
+        ) from None
     shape = props.shape
     if len(shape) < 3 or shape[0] == 0:
         raise ValueError(f"video {str(path)!r} holds no frame sequence (shape {shape})")
 
     def reader(i: int) -> NDArray[np.float64]:
         try:
-            data = iio.imread(path, index=i)
+            data = call(lambda fh: iio.imread(fh, extension=path.suffix, index=i))
         except Exception as err:
             raise ValueError(
                 f"cannot read frame {i} of {str(path)!r}: {_first_line(err)}"
@@ -284,15 +339,10 @@ def read_tracks(path: str | Path) -> pd.DataFrame:
     if not path.is_file():
         raise ValueError(f"tracks table {str(path)!r} does not exist")
     suffix = path.suffix.lower()
+    if suffix not in (".csv", ".parquet", ".pq"):
+        raise ValueError(f"tracks table must be .csv or .parquet, got {str(path)!r}")
     try:
-        if suffix == ".csv":
-            table = pd.read_csv(path)
-        elif suffix in (".parquet", ".pq"):
-            table = pd.read_parquet(path)
-        else:
-            raise ValueError(f"tracks table must be .csv or .parquet, got {str(path)!r}")
-    except ValueError:
-        raise
+        table = pd.read_csv(path) if suffix == ".csv" else pd.read_parquet(path)
     except Exception as err:
         raise ValueError(f"cannot read tracks table {str(path)!r}: {_first_line(err)}") from None
     return validate_tracks(table, where=str(path))

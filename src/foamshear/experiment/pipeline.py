@@ -103,13 +103,12 @@ class RaftAnalysis:
         return directory
 
 
-def default_segmentation(acquisition: Acquisition, method: str = "threshold") -> Segmentation:
+def default_segmentation(acquisition: Acquisition) -> Segmentation:
     """Segmentation tuned to the acquisition's two bubble diameters."""
     s = acquisition.mm_per_px
     return Segmentation(
         small_diameter_px=acquisition.small_diameter_mm / s,
         large_diameter_px=acquisition.large_diameter_mm / s,
-        method=method,
     )
 
 

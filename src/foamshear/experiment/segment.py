@@ -1,18 +1,19 @@
 """Locating bubbles in raft images.
 
-Two methods, both on the background-corrected image c = I / G_s ∗ I (I the frame, G_s ∗ I its
-Gaussian blur over s = 2 large-bubble diameters: uneven illumination is multiplicative, so it
-divides out):
+The frame I is first corrected for uneven illumination, which is multiplicative: c = I / (G_s ∗ I),
+with G_s ∗ I its Gaussian blur over s = 2 large-bubble diameters.  c is smoothed lightly and
+thresholded (Otsu, scikit-image), and each connected bright region — a bubble's interior, ringed
+by its dark border — is one bubble.  Its position is the centroid weighted by c − threshold, its
+apparent diameter that of a disk of the same area; regions smaller than ``min_area_px`` or larger
+than ``max_area_px`` are dropped, and so are regions touching the frame's edge (their centroids
+would be biased).  Bubbles are told apart by size with a threshold between the two diameters.  A
+frame in which the threshold separates no two populations of grey levels (Otsu effectiveness below
+``min_separation``) shows no bubbles.
 
-* ``"threshold"`` (default): smooth c lightly, threshold it (Otsu), and take each connected bright
-  region — a bubble's interior, ringed by its dark border — as one bubble.  Its position is the
-  centroid weighted by c − threshold, its apparent diameter that of a disk of the same area; regions
-  smaller than ``min_area_px`` or larger than ``max_area_px`` are dropped, and so are regions
-  touching the frame's edge (their centroids would be biased).
-* ``"trackpy"``: trackpy's local-maximum search and centroid refinement
-  (``trackpy.find.grey_dilation``, ``trackpy.refine.refine_com``), tuned for the two bubble sizes:
-  first with the large diameter, then with the small one, dropping small features that fall inside
-  a large bubble.
+trackpy's brightness-maximum search (``trackpy.find.grey_dilation`` + ``refine_com``, one pass per
+bubble size) was tried on the synthetic rafts and found fewer bubbles (≈ 88 %) with larger position
+errors (≈ 0.4 px) than the thresholding (100 %, ≈ 0.1 px): the interiors of the large bubbles are
+bright plateaus without a single maximum.  It is not offered; trackpy links the tracks.
 
 Positions are image coordinates (x = column, y = row, px; y grows downwards), as trackpy's.
 """
@@ -27,7 +28,6 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 from scipy import ndimage
-from scipy.spatial import cKDTree
 from skimage.filters import threshold_otsu
 
 __all__ = ["FEATURE_COLUMNS", "Segmentation", "locate_bubbles", "locate_frames"]
@@ -43,7 +43,6 @@ class Segmentation:
     ----------
     small_diameter_px, large_diameter_px : float
         Expected diameters of the two bubble species, px.
-    method : {"threshold", "trackpy"}
     smoothing_px : float
         Gaussian smoothing before thresholding, px.
     min_area_px, max_area_px : float or None
@@ -51,15 +50,18 @@ class Segmentation:
         d_large)².
     exclude_edge : bool
         Drop bubbles whose bright region touches the frame's edge.
+    min_separation : float
+        Least Otsu effectiveness η = w(1 − w)(μ_bright − μ_dark)²/var(c) for the frame to count as
+        showing bubbles at all (pure Gaussian noise gives η ≈ 0.64; the synthetic rafts 0.75–0.86).
     """
 
     small_diameter_px: float
     large_diameter_px: float
-    method: str = "threshold"
     smoothing_px: float = 0.5
     min_area_px: float | None = None
     max_area_px: float | None = None
     exclude_edge: bool = True
+    min_separation: float = 0.7
 
     def __post_init__(self) -> None:
         if not 3.0 <= self.small_diameter_px <= self.large_diameter_px:
@@ -67,8 +69,6 @@ class Segmentation:
                 "small_diameter_px must be >= 3 px and <= large_diameter_px, got "
                 f"{self.small_diameter_px} and {self.large_diameter_px}"
             )
-        if self.method not in ("threshold", "trackpy"):
-            raise ValueError(f"method must be 'threshold' or 'trackpy', got {self.method!r}")
         if self.smoothing_px < 0:
             raise ValueError(f"smoothing_px must be >= 0, got {self.smoothing_px}")
 
@@ -134,10 +134,7 @@ def locate_bubbles(frame: NDArray[np.float64], seg: Segmentation) -> pd.DataFram
     image = np.asarray(frame, dtype=float)
     if image.ndim != 2:
         raise ValueError(f"frame must be 2-D, got shape {image.shape}")
-    c = _corrected(image, seg)
-    if seg.method == "threshold":
-        return _locate_threshold(c, seg)
-    return _locate_trackpy(c, seg)
+    return _locate_threshold(_corrected(image, seg), seg)
 
 
 def _locate_threshold(c: NDArray[np.float64], seg: Segmentation) -> pd.DataFrame:
@@ -145,6 +142,13 @@ def _locate_threshold(c: NDArray[np.float64], seg: Segmentation) -> pd.DataFrame
         return _empty()
     thr = threshold_otsu(c)
     mask = c > thr
+    bright, dark = c[mask], c[~mask]
+    if bright.size == 0 or dark.size == 0:
+        return _empty()
+    w = bright.size / c.size
+    separation = w * (1 - w) * (bright.mean() - dark.mean()) ** 2 / c.var()
+    if separation < seg.min_separation:
+        return _empty()  # no two-level structure: noise, not bubbles
     labels, n = ndimage.label(mask)
     if n == 0:
         return _empty()
@@ -169,40 +173,6 @@ def _locate_threshold(c: NDArray[np.float64], seg: Segmentation) -> pd.DataFrame
             "large": diameter[keep] > seg.size_threshold_px,
         }
     )
-
-
-def _locate_trackpy(c: NDArray[np.float64], seg: Segmentation) -> pd.DataFrame:
-    from trackpy.find import grey_dilation
-    from trackpy.refine import refine_com
-
-    found = []
-    for diameter, large in ((seg.large_diameter_px, True), (seg.small_diameter_px, False)):
-        radius = max(1, round(0.3 * diameter))
-        blurred = ndimage.gaussian_filter(c, 0.15 * diameter)
-        coords = grey_dilation(blurred, separation=0.7 * diameter, percentile=50, margin=radius)
-        if len(coords) == 0:
-            continue
-        refined = refine_com(c, blurred, radius=radius, coords=coords)
-        # keep maxima that stand above the borders around them: bright plateau of the right size
-        size_ok = refined["size"].to_numpy() > 0.18 * diameter
-        table = pd.DataFrame(
-            {
-                "x": refined["x"].to_numpy()[size_ok],
-                "y": refined["y"].to_numpy()[size_ok],
-                "area_px": np.full(int(size_ok.sum()), math.pi / 4 * diameter**2),
-                "diameter_px": np.full(int(size_ok.sum()), diameter),
-                "large": large,
-            }
-        )
-        found.append(table)
-    if not found:
-        return _empty()
-    if len(found) == 2 and len(found[0]) and len(found[1]):
-        big, small = found
-        tree = cKDTree(big[["x", "y"]].to_numpy())
-        dist, _ = tree.query(small[["x", "y"]].to_numpy())
-        found[1] = small[dist > 0.5 * seg.large_diameter_px]
-    return pd.concat(found, ignore_index=True)
 
 
 def _empty() -> pd.DataFrame:
