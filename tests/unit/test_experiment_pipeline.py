@@ -78,8 +78,8 @@ def test_exact_tracks_give_the_field(short_video):
     y = result.dataset["y"].to_numpy() / 2.5  # σ
     g, delta = kinematic_profile(y, Ly=16.0, total_phase=0.4, decay=1.5)
     np.testing.assert_allclose(result.delta.to_numpy(), delta, atol=0.03)
-    # f(y) = g cos δ / (g cos δ)(top bin), up to the spread of heights within a bin
-    expected = g * np.cos(delta) / (g[-1] * np.cos(delta[-1]))
+    # f(y) = v_x(y, 2πp/ω)/(Aω) = g cos δ, up to the spread of heights within a bin
+    expected = g * np.cos(delta)
     np.testing.assert_allclose(result.normalized_profile.to_numpy(), expected, atol=0.04)
     assert result.total_phase == pytest.approx(delta[0] - delta[-1], abs=0.03)
     assert result.dataset.attrs["omega"] == pytest.approx(drive.omega)

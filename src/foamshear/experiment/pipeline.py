@@ -20,9 +20,10 @@ import pandas as pd
 import xarray as xr
 from numpy.typing import NDArray
 
+from foamshear.analysis import LocalPhase, TotalPhase, VelocityProfile
+from foamshear.analysis.profiles import Normalize
 from foamshear.experiment._atomic import atomic_outputs
 from foamshear.experiment._netcdf import to_netcdf
-from foamshear.experiment._phase import local_phase
 from foamshear.experiment.io import FrameStack, read_frames, validate_tracks
 from foamshear.experiment.profiles import Acquisition, Drive, build_dataset
 from foamshear.experiment.segment import Segmentation, locate_frames
@@ -46,8 +47,10 @@ class RaftAnalysis:
     ----------
     dataset : xarray.Dataset
         The binned kinematics (:func:`~foamshear.experiment.profiles.build_dataset`) plus ``delta``
-        (bin) [rad], the local phase behind the paddle fitted to ``vx``, and the attribute
-        ``total_phase`` Δ = δ(bottom bin) − δ(top bin).
+        (bin) and ``delta_err`` [rad], the local phase behind the paddle fitted to ``vx`` by
+        `foamshear.analysis.LocalPhase` (NaN in bins that miss a velocity in some frame pair), and
+        the attributes ``total_phase`` (Δ = δ(bottom bin) − δ(top bin), `TotalPhase`),
+        ``total_phase_err`` and ``delta_bottom``.
     tracks : DataFrame
         The linked positions (trackpy's conventions, image px).
     features : DataFrame or None
@@ -63,20 +66,35 @@ class RaftAnalysis:
 
     @property
     def delta(self) -> xr.DataArray:
-        """Local phase δ(y) behind the paddle, rad."""
+        """Local phase δ(y) behind the paddle, rad (NaN in bins without a velocity at all times)."""
         return self.dataset["delta"]
 
     @property
     def total_phase(self) -> float:
-        """Δ = δ(bottom bin) − δ(top bin), rad."""
+        """Δ = δ(bottom bin) − δ(top bin), rad (`TotalPhase` on the fitted bins)."""
         return float(self.dataset.attrs["total_phase"])
+
+    def local_phase(self) -> LocalPhase:
+        """`LocalPhase` (quantity "vx") of the bins that have a velocity in every frame pair."""
+        return LocalPhase(quantity="vx").compute(_complete_bins(self.dataset, "vx"))
+
+    def velocity_profile(self, normalize: Normalize = "drive") -> VelocityProfile:
+        """`VelocityProfile` of the bins with a velocity at every peak time.
+
+        ``normalize="drive"`` divides by the paddle velocity Aω, as for the simulations (y = L_y is
+        the boundary between the paddle's first row of bubbles, which moves with it, and the
+        second); ``"top_bin"`` by the top bin's velocity.
+        """
+        return VelocityProfile(normalize=normalize).compute(_complete_bins(self.dataset, "vx_peak"))
 
     @property
     def normalized_profile(self) -> xr.DataArray:
-        """v_x(y)/v_x(L_y): the velocity at the peaks of the paddle velocity, averaged over the
-        cycles, over that of the top bin."""
-        mean = self.dataset["vx_peak"].mean("cycle")
-        return mean / mean.isel(bin=-1)
+        """f(y) = v_x(y)/(Aω) on every bin (NaN where a bin lacks a velocity at a peak time)."""
+        vp = self.velocity_profile()
+        out = xr.full_like(self.dataset["y"], np.nan, dtype=float)
+        keep = _complete_mask(self.dataset, "vx_peak")
+        out[np.flatnonzero(keep)] = vp.profile
+        return out.rename("profile")
 
     def summary(self) -> dict[str, Any]:
         """Scalars for a table: ω [s⁻¹], Δ, δ(bottom bin) [rad], bins, tracks."""
@@ -85,7 +103,8 @@ class RaftAnalysis:
             "source": a.get("source", ""),
             "omega": float(a["omega"]),
             "total_phase": self.total_phase,
-            "delta_bottom": float(self.delta.isel(bin=0)),
+            "total_phase_err": float(a["total_phase_err"]),
+            "delta_bottom": float(a["delta_bottom"]),
             "n_bins": int(a["n_bins"]),
             "n_tracks": int(a["n_tracks"]),
             "phase0": float(a["phase0"]),
@@ -211,6 +230,7 @@ def _dataset_with_phase(
     n_bins: int,
     source: str,
 ) -> xr.Dataset:
+    """The binned dataset plus δ(y) (``delta``, ``delta_err``) and Δ (``total_phase``)."""
     ds = build_dataset(
         tracks,
         acquisition,
@@ -220,10 +240,32 @@ def _dataset_with_phase(
         n_bins=n_bins,
         source=source,
     )
-    phase = local_phase(ds, quantity="vx")
-    ds["delta"] = ("bin", phase["delta"].to_numpy(), {"units": "rad", "fit": "vx"})
-    ds.attrs["total_phase"] = float(phase["delta"][0] - phase["delta"][-1])
+    keep = _complete_mask(ds, "vx")
+    if keep.sum() < 2:
+        raise ValueError(
+            f"{source}: fewer than two bins have a tracked velocity in every frame pair; "
+            "check wall_rows, the diameters and the search range"
+        )
+    local = LocalPhase(quantity="vx").compute(ds.isel(bin=np.flatnonzero(keep)))
+    total = TotalPhase(quantity="vx").compute(local)
+    for name, values in (("delta", local.delta), ("delta_err", local.delta_err)):
+        full = np.full(ds.sizes["bin"], np.nan)
+        full[keep] = values
+        ds[name] = ("bin", full, {"units": "rad", "fit": "LocalPhase(quantity='vx')"})
+    ds.attrs["total_phase"] = total.Delta
+    ds.attrs["total_phase_err"] = total.Delta_err
+    ds.attrs["delta_bottom"] = total.delta_bottom
     return ds
+
+
+def _complete_mask(ds: xr.Dataset, name: str) -> NDArray[np.bool_]:
+    """Bins in which ``name`` is finite at every time (or cycle)."""
+    values = ds[name].transpose(..., "bin").to_numpy()
+    return np.all(np.isfinite(values), axis=0)
+
+
+def _complete_bins(ds: xr.Dataset, name: str) -> xr.Dataset:
+    return ds.isel(bin=np.flatnonzero(_complete_mask(ds, name)))
 
 
 def _phase_reference(
@@ -236,13 +278,10 @@ def _phase_reference(
     assert drive.paddle_region is not None
     x_mm = track_paddle(frames, drive.paddle_region) * acquisition.mm_per_px
     t = np.arange(len(frames)) / acquisition.fps
-    one_bin = xr.Dataset(
-        {"ux": (("time", "bin"), x_mm[:, None])},
-        coords={"time": t, "bin": [0], "y": ("bin", [acquisition.gap_mm])},
-        attrs={"omega": drive.omega},
+    fit = LocalPhase(quantity="ux").compute_arrays(
+        t, x_mm[:, None], drive.omega, y=[acquisition.gap_mm]
     )
-    fit = local_phase(one_bin, quantity="ux")
-    amplitude = float(fit["amplitude"][0])
+    amplitude = float(fit.amplitude[0])
     if not amplitude >= 0.25 * drive.amplitude_mm:
         raise ValueError(
             f"paddle_region {tuple(drive.paddle_region)}: the region oscillates by "
@@ -250,7 +289,7 @@ def _phase_reference(
             f"{drive.amplitude_mm:g} mm; put it on the paddle or give phase0"
         )
     # x_p = a sin(ω t − δ) in frame time: φ_0 = −δ
-    return float(-fit["delta"][0]) % (2 * math.pi), x_mm
+    return float(-fit.delta[0]) % (2 * math.pi), x_mm
 
 
 def read_meta(path: str | Path) -> dict[str, Any]:

@@ -218,8 +218,7 @@ def kinematic_trajectory(
     Returns
     -------
     Trajectory
-        With ``profile_amplitude`` and ``profile_phase`` of the field available from
-        :func:`kinematic_profile`.
+        g(y) and δ(y) themselves: :func:`kinematic_profile`.
     """
     if not 0.3 < phi < 0.92:
         raise ValueError(f"phi must lie in (0.3, 0.92), got {phi}")
