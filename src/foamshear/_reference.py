@@ -27,12 +27,13 @@ def _separations(
 
 
 def pairs_within(
-    pos: NDArray[np.float64], roles: NDArray[np.int8], lx: float, hy: float, rc: float,
-    skip_wall_pairs: bool = True,
+    pos: NDArray[np.float64], diam: NDArray[np.float64], roles: NDArray[np.int8], lx: float,
+    hy: float, skin: float, skip_wall_pairs: bool = True,
 ) -> set[tuple[int, int]]:  # fmt: skip
-    """All pairs (i < j) closer than rc."""
+    """All pairs (i < j) closer than σ_ij + skin."""
     dx, dy = _separations(pos, lx, hy)
-    close = np.triu(dx**2 + dy**2 < rc**2, k=1)
+    cut = 0.5 * (diam[:, None] + diam[None, :]) + skin
+    close = np.triu(dx**2 + dy**2 < cut**2, k=1)
     if skip_wall_pairs:
         wall = roles != INTERIOR
         close &= ~(wall[:, None] & wall[None, :])

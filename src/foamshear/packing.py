@@ -296,10 +296,7 @@ def make_packing(
     rng.shuffle(diam)
     pos = np.column_stack([rng.uniform(0, lx, n_total), rng.uniform(-ly / 8, 9 * ly / 8, n_total)])
     pos = np.ascontiguousarray(pos)
-    rc = size_ratio + _FIRE_SKIN
-    steps, fmax, energy = fire_minimize(
-        pos, diam, lx, hy, rc, _FIRE_SKIN, ftol, max_steps, 0.02, 0.2
-    )
+    steps, fmax, energy = fire_minimize(pos, diam, lx, hy, _FIRE_SKIN, ftol, max_steps, 0.02, 0.2)
     if fmax >= ftol:
         raise RuntimeError(
             f"FIRE did not converge in {steps} steps (largest force {fmax:.2e} >= ftol={ftol:.0e});"

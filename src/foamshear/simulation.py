@@ -99,7 +99,6 @@ class _Engine:
         self.top = np.flatnonzero(p.roles == TOP).astype(np.int64)
         self.bottom = np.flatnonzero(p.roles == BOTTOM).astype(np.int64)
         self.lx, self.ly = p.box
-        self.rc = float(self.diam.max()) + SKIN
         self.kind, self.p0, self.p1 = self.protocol.kernel_params()
         self.pos0 = np.array(p.positions, dtype=np.float64)
         self.pos = self.pos0.copy()
@@ -132,30 +131,32 @@ class _Engine:
         place_walls(self.pos, self.vel, self.pos0, self.top, self.bottom, xb, vb)
 
     def rebuild(self) -> None:
-        self.pi, self.pj = build_pairs(self.pos, self.roles, self.lx, 0.0, self.rc, True)
+        self.pi, self.pj, self.off = build_pairs(
+            self.pos, self.diam, self.roles, self.lx, 0.0, SKIN, True
+        )
         self.ref = self.pos.copy()
 
     def _evaluate(self, force: NDArray[np.float64]) -> None:
         vb = float(self.protocol.velocity(self.time))
         compute_forces(
-            self.pos, self.vel, self.diam, self.roles, self.pi, self.pj, self.lx, 0.0, self.ly,
-            self.damping, self.law, vb, force, self.obs,
+            self.pos, self.vel, self.roles, self.top, self.bottom, self.pi, self.pj, self.off,
+            self.ly, self.damping, self.law, vb, force, self.obs,
         )  # fmt: skip
 
     def advance(self, nsteps: int) -> None:
         if nsteps <= 0:
             return
         if self.integrator == "gear":
-            self.pi, self.pj = advance_gear5(
+            self.pi, self.pj, self.off = advance_gear5(
                 self.pos, self.r1, self.r2, self.r3, self.r4, self.vel, self.force, self.pos0,
                 self.diam, self.roles, self.interior, self.top, self.bottom, self.pi, self.pj,
-                self.ref, self.lx, 0.0, self.ly, self.rc, SKIN, self.damping, self.law, self.mass,
+                self.off, self.ref, self.lx, 0.0, self.ly, SKIN, self.damping, self.law, self.mass,
                 self.kind, self.p0, self.p1, self.dt, self.step, nsteps, self.acc, self.obs,
             )  # fmt: skip
         else:
-            self.pi, self.pj = advance_verlet(
+            self.pi, self.pj, self.off = advance_verlet(
                 self.pos, self.vel, self.force, self.pos0, self.diam, self.roles, self.interior,
-                self.top, self.bottom, self.pi, self.pj, self.ref, self.lx, 0.0, self.ly, self.rc,
+                self.top, self.bottom, self.pi, self.pj, self.off, self.ref, self.lx, 0.0, self.ly,
                 SKIN, self.damping, self.law, self.mass, self.kind, self.p0, self.p1, self.dt,
                 self.step, nsteps, self.acc, self.obs,
             )  # fmt: skip
@@ -188,7 +189,7 @@ class _Engine:
             raise SimulationError(
                 f"the run blew up at t={self.time:.6g} (non-finite positions); reduce dt"
             )
-        worst = deepest_overlap(self.pos, self.diam, self.pi, self.pj, self.lx)
+        worst = deepest_overlap(self.pos, self.pi, self.pj, self.off)
         if worst < BLOWUP_OVERLAP:
             raise SimulationError(
                 f"the run blew up at t={self.time:.6g}: overlap r/sigma_ij={worst:.3f} < "
@@ -196,10 +197,9 @@ class _Engine:
                 "reduce dt or the drive"
             )
         self._evaluate(self._scratch_force)
-        vb = float(self.protocol.velocity(self.time))
         pair_stress(
-            self.pos, self.vel, self.diam, self.roles, self.mass, self.pi, self.pj, self.lx,
-            self.ly, self.damping, self.law, vb, self._stress,
+            self.pos, self.vel, self.roles, self.mass, self.pi, self.pj, self.off, self.lx,
+            self.ly, self.damping, self.law, self._stress,
         )  # fmt: skip
         vint = self.vel[self.interior]
         return {

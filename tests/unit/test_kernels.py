@@ -33,23 +33,23 @@ CASES = [(n, seed, py) for n in (30, 200, 700) for seed in (0, 1) for py in (Fal
 
 @pytest.mark.parametrize(("n", "seed", "periodic_y"), CASES)
 def test_pair_list_equals_brute_force(n, seed, periodic_y):
-    pos, _vel, _diam, roles, lx, _ly, hy = _random_config(n, seed, periodic_y)
-    pi, pj = build_pairs(pos, roles, lx, hy, 2.4, not periodic_y)
+    pos, _vel, diam, roles, lx, _ly, hy = _random_config(n, seed, periodic_y)
+    pi, pj, _off = build_pairs(pos, diam, roles, lx, hy, 0.4, not periodic_y)
     got = set(zip(pi.tolist(), pj.tolist(), strict=True))
     assert len(got) == len(pi)  # no duplicates
-    assert got == ref.pairs_within(pos, roles, lx, hy, 2.4, not periodic_y)
+    assert got == ref.pairs_within(pos, diam, roles, lx, hy, 0.4, not periodic_y)
 
 
 @pytest.mark.parametrize(("n", "seed", "periodic_y"), CASES)
 @pytest.mark.parametrize("law", list(DAMPING_LAWS))
 def test_forces_equal_numpy_twin(n, seed, periodic_y, law):
     pos, vel, diam, roles, lx, ly, hy = _random_config(n, seed, periodic_y)
-    pi, pj = build_pairs(pos, roles, lx, hy, 2.4, True)
+    pi, pj, off = build_pairs(pos, diam, roles, lx, hy, 0.4, True)
     force = np.zeros_like(pos)
     out = np.zeros(8)
     b, v_wall = 1.7, 0.3
-    compute_forces(pos, vel, diam, roles, pi, pj, lx, hy, ly, b, DAMPING_LAWS[law], v_wall,
-                   force, out)  # fmt: skip
+    compute_forces(pos, vel, roles, np.flatnonzero(roles == TOP), np.flatnonzero(roles == BOTTOM),
+                   pi, pj, off, ly, b, DAMPING_LAWS[law], v_wall, force, out)  # fmt: skip
     twin = ref.forces(pos, vel, diam, roles, lx, hy, ly, b, law, v_wall)
     np.testing.assert_allclose(force, twin["force"], rtol=1e-12, atol=1e-12)
     assert out[0] == pytest.approx(twin["energy"], rel=1e-12, abs=1e-14)
@@ -63,9 +63,9 @@ def test_forces_equal_numpy_twin(n, seed, periodic_y, law):
 @pytest.mark.parametrize("law", ["contact", "contact-normal"])
 def test_stress_equals_numpy_twin(n, seed, law):
     pos, vel, diam, roles, lx, ly, _hy = _random_config(n, seed, False)
-    pi, pj = build_pairs(pos, roles, lx, 0.0, 2.4, True)
+    pi, pj, off = build_pairs(pos, diam, roles, lx, 0.0, 0.4, True)
     out = np.zeros((3, 2, 2))
-    pair_stress(pos, vel, diam, roles, 1.0, pi, pj, lx, ly, 1.3, DAMPING_LAWS[law], 0.0, out)
+    pair_stress(pos, vel, roles, 1.0, pi, pj, off, lx, ly, 1.3, DAMPING_LAWS[law], out)
     twin = ref.pair_stress(pos, vel, diam, roles, lx, ly, 1.3, law)
     np.testing.assert_allclose(out, twin, rtol=1e-11, atol=1e-13)
 
@@ -84,7 +84,8 @@ def test_bin_stats_equal_numpy_twin(n, seed):
 
 def test_sum_of_pair_forces_vanishes_in_periodic_box():
     pos, vel, diam, roles, lx, ly, hy = _random_config(400, 5, True)
-    pi, pj = build_pairs(pos, roles, lx, hy, 2.4, False)
+    pi, pj, off = build_pairs(pos, diam, roles, lx, hy, 0.4, False)
     force = np.zeros_like(pos)
-    compute_forces(pos, vel, diam, roles, pi, pj, lx, hy, ly, 2.0, 0, 0.0, force, np.zeros(8))
+    empty = np.zeros(0, np.int64)
+    compute_forces(pos, vel, roles, empty, empty, pi, pj, off, ly, 2.0, 0, 0.0, force, np.zeros(8))
     assert np.abs(force.sum(axis=0)).max() < 1e-12 * np.abs(force).sum()

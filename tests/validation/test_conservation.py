@@ -28,24 +28,24 @@ def test_momentum_conserved_in_periodic_box(integrator, law):
     interior = np.arange(n)
     empty = np.zeros(0, np.int64)
     diam = np.array(pk.diameters)
-    rc, skin, dt, b = 2.4, 0.4, 0.01, 2.0
+    skin, dt, b = 0.4, 0.01, 2.0
     code = DAMPING_LAWS[law]
-    pi, pj = build_pairs(pos, roles, lx, hy, rc, False)
+    pi, pj, off = build_pairs(pos, diam, roles, lx, hy, skin, False)
     force = np.zeros_like(pos)
     obs = np.zeros(8)
-    compute_forces(pos, vel, diam, roles, pi, pj, lx, hy, ly, b, code, 0.0, force, obs)
+    compute_forces(pos, vel, roles, empty, empty, pi, pj, off, ly, b, code, 0.0, force, obs)
     p_start = vel.sum(axis=0)
     acc = np.zeros(5)
     ref_pos = pos.copy()
     if integrator == "verlet":
         advance_verlet(pos, vel, force, pos.copy(), diam, roles, interior, empty, empty, pi, pj,
-                       ref_pos, lx, hy, ly, rc, skin, b, code, 1.0, FIXED, 0.0, 0.0, dt, 0, 2000,
+                       off, ref_pos, lx, hy, ly, skin, b, code, 1.0, FIXED, 0.0, 0.0, dt, 0, 2000,
                        acc, obs)  # fmt: skip
     else:
         r1, r2 = dt * vel, 0.5 * dt * dt * force
         r3, r4 = np.zeros_like(pos), np.zeros_like(pos)
         advance_gear5(pos, r1, r2, r3, r4, vel, force, pos.copy(), diam, roles, interior, empty,
-                      empty, pi, pj, ref_pos, lx, hy, ly, rc, skin, b, code, 1.0, FIXED, 0.0, 0.0,
+                      empty, pi, pj, off, ref_pos, lx, hy, ly, skin, b, code, 1.0, FIXED, 0.0, 0.0,
                       dt, 0, 2000, acc, obs)  # fmt: skip
     assert acc[4] >= 0
     assert np.abs(vel.sum(axis=0) - p_start).max() < 1e-12

@@ -10,7 +10,7 @@ from .neighbors import build_pairs, max_displacement2
 
 
 @njit(cache=True)
-def fire_minimize(pos, diam, lx, hy, rc, skin, ftol, max_steps, dt0, dt_max):
+def fire_minimize(pos, diam, lx, hy, skin, ftol, max_steps, dt0, dt_max):
     """Relax ``pos`` in place to the nearest local minimum of the elastic energy.
 
     Parameters
@@ -20,8 +20,8 @@ def fire_minimize(pos, diam, lx, hy, rc, skin, ftol, max_steps, dt0, dt_max):
     diam : ndarray of shape (N,)
     lx, hy : float
         Box periods in x and y [σ].
-    rc, skin : float
-        Verlet-list cutoff (largest contact distance + skin) and skin [σ].
+    skin : float
+        Verlet-list skin [σ].
     ftol : float
         Stop when the largest net force on any bubble is below this [ε/σ].
     max_steps : int
@@ -38,6 +38,8 @@ def fire_minimize(pos, diam, lx, hy, rc, skin, ftol, max_steps, dt0, dt_max):
     """
     n = pos.shape[0]
     roles = np.ones(n, np.int8)
+    empty = np.zeros(0, np.int64)
+    movers = np.arange(n)
     vel = np.zeros((n, 2))
     force = np.zeros((n, 2))
     obs = np.zeros(8)
@@ -49,9 +51,9 @@ def fire_minimize(pos, diam, lx, hy, rc, skin, ftol, max_steps, dt0, dt_max):
     alpha = alpha0
     dt = dt0
     since_neg = 0
-    pi, pj = build_pairs(pos, roles, lx, hy, rc, False)
+    pi, pj, off = build_pairs(pos, diam, roles, lx, hy, skin, False)
     ref = pos.copy()
-    compute_forces(pos, vel, diam, roles, pi, pj, lx, hy, 1.0, 0.0, 0, 0.0, force, obs)
+    compute_forces(pos, vel, roles, empty, empty, pi, pj, off, 1.0, 0.0, 0, 0.0, force, obs)
     fmax = 0.0
     step = 0
     for step in range(max_steps):
@@ -96,8 +98,8 @@ def fire_minimize(pos, diam, lx, hy, rc, skin, ftol, max_steps, dt0, dt_max):
             for a in range(2):
                 vel[i, a] += dt * force[i, a]
                 pos[i, a] += dt * vel[i, a]
-        if max_displacement2(pos, ref, lx) > 0.25 * skin * skin:
-            pi, pj = build_pairs(pos, roles, lx, hy, rc, False)
+        if max_displacement2(pos, ref, movers) > 0.25 * skin * skin:
+            pi, pj, off = build_pairs(pos, diam, roles, lx, hy, skin, False)
             ref[:, :] = pos
-        compute_forces(pos, vel, diam, roles, pi, pj, lx, hy, 1.0, 0.0, 0, 0.0, force, obs)
+        compute_forces(pos, vel, roles, empty, empty, pi, pj, off, 1.0, 0.0, 0, 0.0, force, obs)
     return step + 1, fmax, obs[0]

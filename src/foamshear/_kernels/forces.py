@@ -9,28 +9,26 @@ from numba import njit
 
 from foamshear.potentials import RESERVOIR, pair_damping, pair_spring
 
-from .neighbors import min_image
+from ._flags import FASTMATH
 
-BOTTOM = 0
 INTERIOR = 1
-TOP = 2
 
 
-@njit(cache=True)
-def compute_forces(pos, vel, diam, roles, pi, pj, lx, hy, ly, b, law, v_wall, force, out):
+@njit(cache=True, fastmath=FASTMATH)
+def compute_forces(pos, vel, roles, top, bottom, pi, pj, off, ly, b, law, v_wall, force, out):
     """Total force on every bubble, and the scalar observables of the same evaluation.
 
     Parameters
     ----------
     pos, vel : ndarray of shape (N, 2)
         Positions [σ] and velocities [σ/τ] (wall bubbles carry the wall's velocity).
-    diam : ndarray of shape (N,)
-        Diameters [σ].
     roles : ndarray of shape (N,), int8
+    top, bottom : ndarray of int64
+        Indices of the wall bubbles.
     pi, pj : ndarray of shape (n_pairs,), int32
         Verlet list.
-    lx, hy : float
-        Periods in x and y (``hy = 0``: open in y) [σ].
+    off : ndarray of shape (n_pairs, 3)
+        Image offsets and σ_ij of the pairs (``neighbors.build_pairs``) [σ].
     ly : float
         Gap L_y, for the reservoir law's affine flow [σ].
     b : float
@@ -56,9 +54,9 @@ def compute_forces(pos, vel, diam, roles, pi, pj, lx, hy, ly, b, law, v_wall, fo
     for k in range(pi.shape[0]):
         i = pi[k]
         j = pj[k]
-        dx = min_image(pos[i, 0] - pos[j, 0], lx)
-        dy = min_image(pos[i, 1] - pos[j, 1], hy)
-        sij = 0.5 * (diam[i] + diam[j])
+        dx = pos[i, 0] - pos[j, 0] - off[k, 0]
+        dy = pos[i, 1] - pos[j, 1] - off[k, 1]
+        sij = off[k, 2]
         r2 = dx * dx + dy * dy
         if r2 >= sij * sij:
             continue
@@ -89,13 +87,12 @@ def compute_forces(pos, vel, diam, roles, pi, pj, lx, hy, ly, b, law, v_wall, fo
     fty = 0.0
     fbx = 0.0
     fby = 0.0
-    for i in range(n):
-        if roles[i] == TOP:
-            ftx += force[i, 0]
-            fty += force[i, 1]
-        elif roles[i] == BOTTOM:
-            fbx += force[i, 0]
-            fby += force[i, 1]
+    for k in range(top.shape[0]):
+        ftx += force[top[k], 0]
+        fty += force[top[k], 1]
+    for k in range(bottom.shape[0]):
+        fbx += force[bottom[k], 0]
+        fby += force[bottom[k], 1]
     out[0] = energy
     out[1] = ncont
     out[2] = diss
@@ -119,8 +116,8 @@ def _gap_fraction(yi, yj, ly):
     return inside / (hi - lo)
 
 
-@njit(cache=True)
-def pair_stress(pos, vel, diam, roles, mass, pi, pj, lx, ly, b, law, v_wall, out):
+@njit(cache=True, fastmath=FASTMATH)
+def pair_stress(pos, vel, roles, mass, pi, pj, off, lx, ly, b, law, out):
     """Virial stress tensor of the gap 0 ≤ y ≤ L_y, split into its parts.
 
     σ_ab = −(1/A) Σ_pairs w_ij F_ij,a r_ij,b with w_ij the fraction of the bond inside the gap
@@ -128,8 +125,7 @@ def pair_stress(pos, vel, diam, roles, mass, pi, pj, lx, ly, b, law, v_wall, out
     A = L_x L_y.  So σ_xy = −(1/A) Σ w F^x_ij y_ij is the flux of x-momentum across horizontal
     planes, the stress the walls feel; σ_yx = −(1/A) Σ w F^y_ij x_ij differs from it by the
     non-central pair damping.  Kinetic part: −(1/A) Σ_interior m v_a v_b.  With the reservoir law
-    the drag is a
-    body force, not a pair force, and does not enter the dissipative stress.
+    the drag is a body force, not a pair force, and does not enter the dissipative stress.
 
     Parameters
     ----------
@@ -144,9 +140,9 @@ def pair_stress(pos, vel, diam, roles, mass, pi, pj, lx, ly, b, law, v_wall, out
     for k in range(pi.shape[0]):
         i = pi[k]
         j = pj[k]
-        dx = min_image(pos[i, 0] - pos[j, 0], lx)
-        dy = pos[i, 1] - pos[j, 1]
-        sij = 0.5 * (diam[i] + diam[j])
+        dx = pos[i, 0] - pos[j, 0] - off[k, 0]
+        dy = pos[i, 1] - pos[j, 1] - off[k, 1]
+        sij = off[k, 2]
         r2 = dx * dx + dy * dy
         if r2 >= sij * sij:
             continue

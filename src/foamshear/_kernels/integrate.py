@@ -11,8 +11,9 @@ Velocity Verlet is the scheme of LAMMPS' ``fix nve``: the damping sees the half-
 import numpy as np
 from numba import njit
 
+from ._flags import FASTMATH
 from .forces import compute_forces
-from .neighbors import build_pairs, max_displacement2
+from .neighbors import build_pairs
 
 OSCILLATORY = 0
 STEADY = 1
@@ -56,6 +57,14 @@ def place_walls(pos, vel, pos0, top, bottom, xb, vb):
         vel[i, 1] = 0.0
 
 
+@njit(cache=True, inline="always")
+def _moved2(pos, ref, i):
+    """Squared displacement of bubble i since the Verlet list was built."""
+    dx = pos[i, 0] - ref[i, 0]
+    dy = pos[i, 1] - ref[i, 1]
+    return dx * dx + dy * dy
+
+
 @njit(cache=True)
 def _account(acc, obs, dt):
     """Trapezoidal integration of wall work and dissipation; acc = [W, D, P_w, P_d, nrebuild]."""
@@ -65,22 +74,23 @@ def _account(acc, obs, dt):
     acc[3] = obs[2]
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def advance_gear5(
     r0, r1, r2, r3, r4, vel, force, pos0, diam, roles, interior, top, bottom,
-    pi, pj, ref, lx, hy, ly, rc, skin, b, law, mass, kind, p0, p1, dt, step0, nsteps, acc, obs,
+    pi, pj, off, ref, lx, hy, ly, skin, b, law, mass, kind, p0, p1, dt, step0, nsteps, acc, obs,
 ):  # fmt: skip
     """Advance ``nsteps`` Gear-5 steps from step index ``step0`` (t = step·dt).
 
     ``r0`` holds positions (all bubbles), ``r1..r4`` the scaled derivatives of the interior,
     ``vel`` the velocities.  ``hy > 0`` makes y periodic (no walls), ``hy = 0`` leaves it open.
-    Returns the (possibly rebuilt) pair list.
+    Returns the (possibly rebuilt) pair list and its offsets.
     """
     half_skin2 = 0.25 * skin * skin
     h = 0.5 * dt * dt / mass
     inv_dt = 1.0 / dt
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
+        moved2 = 0.0
         for k in range(interior.shape[0]):
             i = interior[k]
             for a in range(2):
@@ -93,13 +103,16 @@ def advance_gear5(
                 r2[i, a] = x2 + 3.0 * x3 + 6.0 * x4
                 r3[i, a] = x3 + 4.0 * x4
                 vel[i, a] = r1[i, a] * inv_dt
+            moved2 = max(moved2, _moved2(r0, ref, i))
         xb, vb = drive(kind, p0, p1, t)
         place_walls(r0, vel, pos0, top, bottom, xb, vb)
-        if max_displacement2(r0, ref, lx) > half_skin2:
-            pi, pj = build_pairs(r0, roles, lx, hy, rc, True)
+        if top.shape[0] > 0:
+            moved2 = max(moved2, _moved2(r0, ref, top[0]))
+        if moved2 > half_skin2:
+            pi, pj, off = build_pairs(r0, diam, roles, lx, hy, skin, True)
             ref[:, :] = r0
             acc[4] += 1.0
-        compute_forces(r0, vel, diam, roles, pi, pj, lx, hy, ly, b, law, vb, force, obs)
+        compute_forces(r0, vel, roles, top, bottom, pi, pj, off, ly, b, law, vb, force, obs)
         for k in range(interior.shape[0]):
             i = interior[k]
             for a in range(2):
@@ -111,34 +124,38 @@ def advance_gear5(
                 r4[i, a] += G5_C4 * corr
                 vel[i, a] = r1[i, a] * inv_dt
         _account(acc, obs, dt)
-    return pi, pj
+    return pi, pj, off
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def advance_verlet(
     pos, vel, force, pos0, diam, roles, interior, top, bottom,
-    pi, pj, ref, lx, hy, ly, rc, skin, b, law, mass, kind, p0, p1, dt, step0, nsteps, acc, obs,
+    pi, pj, off, ref, lx, hy, ly, skin, b, law, mass, kind, p0, p1, dt, step0, nsteps, acc, obs,
 ):  # fmt: skip
     """Advance ``nsteps`` velocity-Verlet steps (``force`` holds the last evaluation)."""
     half_skin2 = 0.25 * skin * skin
     hdt = 0.5 * dt / mass
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
+        moved2 = 0.0
         for k in range(interior.shape[0]):
             i = interior[k]
             for a in range(2):
                 vel[i, a] += hdt * force[i, a]
                 pos[i, a] += dt * vel[i, a]
+            moved2 = max(moved2, _moved2(pos, ref, i))
         xb, vb = drive(kind, p0, p1, t)
         place_walls(pos, vel, pos0, top, bottom, xb, vb)
-        if max_displacement2(pos, ref, lx) > half_skin2:
-            pi, pj = build_pairs(pos, roles, lx, hy, rc, True)
+        if top.shape[0] > 0:
+            moved2 = max(moved2, _moved2(pos, ref, top[0]))
+        if moved2 > half_skin2:
+            pi, pj, off = build_pairs(pos, diam, roles, lx, hy, skin, True)
             ref[:, :] = pos
             acc[4] += 1.0
-        compute_forces(pos, vel, diam, roles, pi, pj, lx, hy, ly, b, law, vb, force, obs)
+        compute_forces(pos, vel, roles, top, bottom, pi, pj, off, ly, b, law, vb, force, obs)
         for k in range(interior.shape[0]):
             i = interior[k]
             for a in range(2):
                 vel[i, a] += hdt * force[i, a]
         _account(acc, obs, dt)
-    return pi, pj
+    return pi, pj, off

@@ -10,41 +10,60 @@ import math
 import numpy as np
 from numba import njit
 
+from ._flags import FASTMATH
+
 INTERIOR = 1
 
 
 @njit(cache=True, inline="always")
 def min_image(d, period):
-    """Minimum-image component of a separation; ``period <= 0`` means not periodic."""
+    """Minimum image of a separation of two *wrapped* coordinates (|d| < period).
+
+    ``period <= 0`` means not periodic.
+    """
     if period > 0.0:
-        return d - period * np.rint(d / period)
+        half = 0.5 * period
+        if d > half:
+            return d - period
+        if d < -half:
+            return d + period
     return d
 
 
 @njit(cache=True)
-def build_pairs(pos, roles, lx, hy, rc, skip_wall_pairs):
-    """All pairs (i < j) closer than ``rc``, found through a cell list.
+def build_pairs(pos, diam, roles, lx, hy, skin, skip_wall_pairs):
+    """All pairs (i < j) closer than σ_ij + ``skin``, found through a cell list.
 
     Parameters
     ----------
     pos : ndarray of shape (N, 2)
-        Positions [σ].
+        Positions [σ] (unwrapped in x is fine).
+    diam : ndarray of shape (N,)
+        Diameters [σ].
     roles : ndarray of shape (N,), int8
         Bubble roles; pairs of two non-interior bubbles are skipped when ``skip_wall_pairs``.
     lx : float
         Period in x [σ].
     hy : float
         Period in y [σ], or 0 for an open y direction.
-    rc : float
-        List cutoff: largest contact distance plus the skin [σ].
+    skin : float
+        Verlet skin [σ]; the cells are max(σ_ij) + skin wide.
     skip_wall_pairs : bool
         Leave out wall–wall pairs (rigid walls do not need them).
 
     Returns
     -------
     pi, pj : ndarray of shape (n_pairs,), int32
+        Sorted by i; the list does not depend on the traversal of the cells.
+    off : ndarray of shape (n_pairs, 3)
+        Per pair: the image offsets (columns 0, 1) — the minimum-image separation is
+        r_i − r_j − off[:, :2], valid while the list is, i.e. while no bubble has moved more than
+        half the skin — and σ_ij (column 2).
     """
     n = pos.shape[0]
+    rc = skin
+    for i in range(n):
+        rc = max(rc, diam[i] + skin)
     wx = np.empty(n)
     wy = np.empty(n)
     for i in range(n):
@@ -60,92 +79,94 @@ def build_pairs(pos, roles, lx, hy, rc, skip_wall_pairs):
         for i in range(n):
             y0 = min(y0, pos[i, 1])
             y1 = max(y1, pos[i, 1])
-        for i in range(n):
             wy[i] = pos[i, 1]
         span = y1 - y0 + 1e-9
     ncx = int(lx // rc)
-    ncy = int(span // rc)
-    if hy <= 0.0:
-        ncy = max(ncy, 1)
-    cap = 16 * n + 64
-    pi = np.empty(cap, np.int32)
-    pj = np.empty(cap, np.int32)
-    npairs = 0
-    rc2 = rc * rc
-    if ncx < 3 or (hy > 0.0 and ncy < 3):
-        # small cells: brute force over all pairs
-        for i in range(n):
-            for j in range(i + 1, n):
-                if skip_wall_pairs and roles[i] != INTERIOR and roles[j] != INTERIOR:
-                    continue
-                dx = min_image(wx[i] - wx[j], lx)
-                dy = min_image(wy[i] - wy[j], hy)
-                if dx * dx + dy * dy < rc2:
-                    if npairs == cap:
-                        cap *= 2
-                        pi = _grow(pi, cap)
-                        pj = _grow(pj, cap)
-                    pi[npairs] = i
-                    pj[npairs] = j
-                    npairs += 1
-        return pi[:npairs].copy(), pj[:npairs].copy()
+    ncy = max(int(span // rc), 1)
+    small = ncx < 3 or (hy > 0.0 and ncy < 3)
+    if small:  # too few cells for a 3 × 3 stencil: one cell, all pairs
+        ncx = 1
+        ncy = 1
     csx = lx / ncx
     csy = span / ncy
     head = -np.ones(ncx * ncy, np.int64)
     nxt = -np.ones(n, np.int64)
-    for i in range(n):
-        cx = min(int(wx[i] / csx), ncx - 1)
-        cy = min(int((wy[i] - y0) / csy), ncy - 1)
-        c = cx * ncy + cy
+    cell_x = np.empty(n, np.int64)
+    cell_y = np.empty(n, np.int64)
+    for i in range(n - 1, -1, -1):
+        cell_x[i] = min(int(wx[i] / csx), ncx - 1)
+        cell_y[i] = min(int((wy[i] - y0) / csy), ncy - 1)
+        c = cell_x[i] * ncy + cell_y[i]
         nxt[i] = head[c]
         head[c] = i
-    for cx in range(ncx):
-        for cy in range(ncy):
-            i = head[cx * ncy + cy]
-            while i >= 0:
-                for ox in range(-1, 2):
-                    nx = (cx + ox) % ncx
-                    for oy in range(-1, 2):
-                        ny = cy + oy
-                        if hy > 0.0:
-                            ny = ny % ncy
-                        elif ny < 0 or ny >= ncy:
-                            continue
-                        j = head[nx * ncy + ny]
-                        while j >= 0:
-                            if j > i and not (
-                                skip_wall_pairs and roles[i] != INTERIOR and roles[j] != INTERIOR
-                            ):
-                                dx = min_image(wx[i] - wx[j], lx)
-                                dy = min_image(wy[i] - wy[j], hy)
-                                if dx * dx + dy * dy < rc2:
-                                    if npairs == cap:
-                                        cap *= 2
-                                        pi = _grow(pi, cap)
-                                        pj = _grow(pj, cap)
-                                    pi[npairs] = i
-                                    pj[npairs] = j
-                                    npairs += 1
-                            j = nxt[j]
-                i = nxt[i]
-    # sort by i (then j) so that the force loop walks memory in order and the list is
-    # independent of the cell traversal
-    order = np.argsort(pi[:npairs].astype(np.int64) * n + pj[:npairs])
-    return pi[:npairs][order].copy(), pj[:npairs][order].copy()
+    dummy = np.empty(0, np.int32)
+    count = _scan(wx, wy, diam, roles, lx, hy, skin, skip_wall_pairs, small, ncx, ncy, head, nxt,
+                  cell_x, cell_y, dummy, dummy, False)  # fmt: skip
+    pi = np.empty(count, np.int32)
+    pj = np.empty(count, np.int32)
+    _scan(wx, wy, diam, roles, lx, hy, skin, skip_wall_pairs, small, ncx, ncy, head, nxt, cell_x,
+          cell_y, pi, pj, True)  # fmt: skip
+    return pi, pj, _pair_table(pos, diam, pi, pj, lx, hy)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _scan(wx, wy, diam, roles, lx, hy, skin, skip_wall_pairs, small, ncx, ncy, head, nxt, cell_x,
+          cell_y, pi, pj, fill):  # fmt: skip
+    """Walk the bubbles in order over their 3 × 3 cell stencil; count (and store) the pairs."""
+    n = wx.shape[0]
+    npairs = 0
+    reach = 0 if small else 1
+    for i in range(n):
+        cx = cell_x[i]
+        cy = cell_y[i]
+        wall_i = skip_wall_pairs and roles[i] != INTERIOR
+        for ox in range(-reach, reach + 1):
+            nx = (cx + ox) % ncx
+            for oy in range(-reach, reach + 1):
+                ny = cy + oy
+                if hy > 0.0:
+                    ny = ny % ncy
+                elif ny < 0 or ny >= ncy:
+                    continue
+                j = head[nx * ncy + ny]
+                while j >= 0:
+                    if j > i and not (wall_i and roles[j] != INTERIOR):
+                        dx = min_image(wx[i] - wx[j], lx)
+                        dy = min_image(wy[i] - wy[j], hy)
+                        cut = 0.5 * (diam[i] + diam[j]) + skin
+                        if dx * dx + dy * dy < cut * cut:
+                            if fill:
+                                pi[npairs] = i
+                                pj[npairs] = j
+                            npairs += 1
+                    j = nxt[j]
+    return npairs
 
 
 @njit(cache=True)
-def _grow(a, cap):
-    b = np.empty(cap, a.dtype)
-    b[: a.shape[0]] = a
-    return b
+def _pair_table(pos, diam, pi, pj, lx, hy):
+    """Image offsets (multiples of the periods) and σ_ij of each pair."""
+    off = np.zeros((pi.shape[0], 3))
+    for k in range(pi.shape[0]):
+        i = pi[k]
+        j = pj[k]
+        off[k, 0] = lx * math.floor((pos[i, 0] - pos[j, 0]) / lx + 0.5)
+        if hy > 0.0:
+            off[k, 1] = hy * math.floor((pos[i, 1] - pos[j, 1]) / hy + 0.5)
+        off[k, 2] = 0.5 * (diam[i] + diam[j])
+    return off
 
 
-@njit(cache=True)
-def max_displacement2(pos, ref, lx):
-    """Largest squared displacement of any bubble since the list was built [σ²]."""
+@njit(cache=True, fastmath=FASTMATH)
+def max_displacement2(pos, ref, movers):
+    """Largest squared displacement since the list was built, over ``movers`` [σ²].
+
+    ``movers`` lists the interior bubbles and one bubble of the rigid top wall (the others move
+    with it; the bottom wall rests).
+    """
     m = 0.0
-    for i in range(pos.shape[0]):
+    for k in range(movers.shape[0]):
+        i = movers[k]
         dx = pos[i, 0] - ref[i, 0]
         dy = pos[i, 1] - ref[i, 1]
         d2 = dx * dx + dy * dy

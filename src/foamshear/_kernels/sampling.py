@@ -5,8 +5,6 @@ import math
 import numpy as np
 from numba import njit
 
-from .neighbors import min_image
-
 
 @njit(cache=True)
 def bin_stats(pos, pos0, vel, bins, nbins, out):
@@ -49,15 +47,15 @@ def bin_stats(pos, pos0, vel, bins, nbins, out):
 
 
 @njit(cache=True)
-def deepest_overlap(pos, diam, pi, pj, lx):
+def deepest_overlap(pos, pi, pj, off):
     """Smallest r_ij/σ_ij over the pair list (1 or more: nobody overlaps)."""
     worst = 1e30
     for k in range(pi.shape[0]):
         i = pi[k]
         j = pj[k]
-        dx = min_image(pos[i, 0] - pos[j, 0], lx)
-        dy = pos[i, 1] - pos[j, 1]
-        q = math.sqrt(dx * dx + dy * dy) / (0.5 * (diam[i] + diam[j]))
+        dx = pos[i, 0] - pos[j, 0] - off[k, 0]
+        dy = pos[i, 1] - pos[j, 1] - off[k, 1]
+        q = math.sqrt(dx * dx + dy * dy) / off[k, 2]
         if q < worst:
             worst = q
     return worst
