@@ -39,6 +39,26 @@ def test_solution_satisfies_damped_wave_equation(G: float, eta: float, omega: fl
     assert np.max(np.abs(residual)) / scale < 1e-4
 
 
+@pytest.mark.parametrize(
+    ("G", "eta", "omega"), [(1.0, 0.3, 2.0), (0.0, 1.0, 7.0), (0.05, 1.0, 40.0)]
+)
+def test_stress_is_the_constitutive_law_of_the_field(G: float, eta: float, omega: float) -> None:
+    """Σ_xy = G ∂u/∂y + η ∂²u/∂y∂t (finite differences), at the wall and inside."""
+    kv = KelvinVoigt(G=G, eta=eta, rho=0.8, Ly=1.5, A=0.6)
+    h = 1e-4 * min(kv.Ly, 1.0 / omega)
+    y = np.array([0.2, 0.7, 1.5 - h])[:, None]
+    t = np.linspace(0.0, 2 * np.pi / omega, 9)[None, :]
+
+    def u(dy: float, dt: float) -> np.ndarray:
+        return kv.displacement(y + dy, t + dt, omega)
+
+    u_y = (u(h, 0) - u(-h, 0)) / (2 * h)
+    u_yt = (u(h, h) - u(-h, h) - u(h, -h) + u(-h, -h)) / (4 * h**2)
+    expected = G * u_y + eta * u_yt
+    got = kv.stress(y, t, omega)
+    np.testing.assert_allclose(got, expected, atol=1e-5 * np.max(np.abs(expected)))
+
+
 @pytest.mark.parametrize(("G", "eta"), [(1.0, 0.3), (0.0, 1.0), (1.0, 0.0), (1e-3, 1.0)])
 @pytest.mark.parametrize("omega", [1e-3, 0.7, 30.0, 1e8])
 def test_boundary_conditions_and_no_overflow(G: float, eta: float, omega: float) -> None:

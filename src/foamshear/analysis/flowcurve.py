@@ -4,7 +4,8 @@ The rule (SPEC §3, the paper's Sec. III), fixed here:
 
 1. Each steady run gives Σ = the mean of its stress series after the transient (strain ≥
    ``transient_strain`` *and* time ≥ ``transient_time``), with the error from block averages;
-   its stationarity is checked (first-half vs second-half means against their block errors).
+   its stationarity is checked (first-half vs second-half means against their block errors,
+   and the trend of the block means), and non-stationary runs are flagged.
 2. The high-rate power law Σ = K_α γ̇^α is the least-squares line in log–log through the
    ``n_high`` highest-rate (usable) points.
 3. Walking down in γ̇ from the highest rate, the first point with |Σ/(K_α γ̇^α) - 1| > 10 %
@@ -27,6 +28,7 @@ import pandas as pd
 import xarray as xr
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import curve_fit
+from scipy.stats import t as student_t
 
 from foamshear.analysis import _base
 
@@ -101,9 +103,11 @@ class FlowCurve(_base._Compute):
         Samples with time (τ, since the start of shearing) below this are discarded too.
     n_blocks : int
         Blocks for the error of each mean (even, ≥ 4: each half gets n_blocks/2 blocks).
-    stationarity_z : float
-        A run is non-stationary when its half means differ by more than this many combined
-        block errors.
+    stationarity_p : float
+        A run is non-stationary when its two half means differ significantly, or its block
+        means drift: the two-sided p-value, under Student's t with n_blocks - 2 degrees of
+        freedom, of z = |m₂ - m₁|/√(e₁² + e₂²) (half means and their block errors) or of the
+        slope of the block means over its standard error, is below this.
     exclude_nonstationary : bool
         Leave non-stationary runs out of the fits (they stay in the data and are flagged).
     stress_variable : str
@@ -118,7 +122,7 @@ class FlowCurve(_base._Compute):
         transient_strain: float = 1.0,
         transient_time: float = 500.0,
         n_blocks: int = 10,
-        stationarity_z: float = 3.0,
+        stationarity_p: float = 1e-3,
         exclude_nonstationary: bool = True,
         stress_variable: str = "shear_stress_wall",
     ) -> None:
@@ -132,19 +136,20 @@ class FlowCurve(_base._Compute):
             raise ValueError(f"transient_time must be >= 0, got {transient_time!r}")
         if int(n_blocks) < 4 or int(n_blocks) % 2:
             raise ValueError(f"n_blocks must be an even integer >= 4, got {n_blocks!r}")
-        _base.positive("stationarity_z", stationarity_z)
+        if not 0 < float(stationarity_p) < 1:
+            raise ValueError(f"stationarity_p must lie in (0, 1), got {stationarity_p!r}")
         self.n_high = int(n_high)
         self.deviation = float(deviation)
         self.transient_strain = float(transient_strain)
         self.transient_time = float(transient_time)
         self.n_blocks = int(n_blocks)
-        self.stationarity_z = float(stationarity_z)
+        self.stationarity_p = float(stationarity_p)
         self.exclude_nonstationary = bool(exclude_nonstationary)
         self.stress_variable = stress_variable
 
     # ----------------------------------------------------------------- inputs
-    def _run_mean(self, run: xr.Dataset) -> tuple[float, float, float, float, int]:
-        """(γ̇, Σ, Σ_err, drift z, n_samples) of one steady run."""
+    def _run_mean(self, run: xr.Dataset) -> tuple[float, float, float, float, float, int]:
+        """(γ̇, Σ, Σ_err, half-means z, trend t, n_samples) of one steady run."""
         what = "FlowCurve"
         _base.require_variables(run, ["time", "strain", self.stress_variable], what)
         gd = _base.attribute(run, "shear_rate", what)
@@ -160,12 +165,21 @@ class FlowCurve(_base._Compute):
                 f"{self.transient_time:g}); need >= {2 * self.n_blocks}"
             )
         mean, err = block_average(series, self.n_blocks)
+        # first half against second half, each with its own block error
         half = series.size // 2
         m1, e1 = block_average(series[:half], self.n_blocks // 2)
         m2, e2 = block_average(series[half:], self.n_blocks // 2)
         comb = math.hypot(e1, e2)
         z = abs(m2 - m1) / comb if comb > 0 else (0.0 if m1 == m2 else math.inf)
-        return gd, mean, err, z, int(series.size)
+        # a steady drift inflates the half errors; the slope of the block means catches it
+        size = series.size // self.n_blocks
+        blocks = series[series.size - size * self.n_blocks :].reshape(self.n_blocks, -1).mean(1)
+        i = np.arange(self.n_blocks) - 0.5 * (self.n_blocks - 1)
+        slope = float(np.sum(i * blocks) / np.sum(i * i))
+        resid = blocks - blocks.mean() - slope * i
+        se = math.sqrt(float(np.sum(resid**2)) / (self.n_blocks - 2) / float(np.sum(i * i)))
+        trend = abs(slope) / se if se > 0 else (0.0 if slope == 0 else math.inf)
+        return gd, mean, err, z, trend, int(series.size)
 
     def compute(self, runs: Sequence[xr.Dataset]) -> Self:
         """From steady Run datasets (``time``, ``strain``, the stress, attribute ``shear_rate``)."""
@@ -174,8 +188,12 @@ class FlowCurve(_base._Compute):
         rows = [self._run_mean(r) for r in runs]
         if not rows:
             raise ValueError("FlowCurve needs at least one run")
-        gd, sig, err, z, ns = (np.array(v) for v in zip(*rows, strict=True))
-        return self._analyse(gd, sig, err, z < self.stationarity_z, z, ns)
+        gd, sig, err, z, trend, ns = (np.array(v) for v in zip(*rows, strict=True))
+        dof = self.n_blocks - 2
+        p_half = 2 * student_t.sf(z, df=dof)
+        p_trend = 2 * student_t.sf(trend, df=dof)
+        stationary = (p_half >= self.stationarity_p) & (p_trend >= self.stationarity_p)
+        return self._analyse(gd, sig, err, stationary, z, trend, ns)
 
     def compute_arrays(
         self,
@@ -195,7 +213,8 @@ class FlowCurve(_base._Compute):
         if err.shape != gd.shape:
             raise ValueError("stress_err must have the shape of shear_rate")
         st = np.ones(gd.shape, bool) if stationary is None else np.asarray(stationary, bool)
-        return self._analyse(gd, sig, err, st, np.full(gd.shape, np.nan), np.zeros(gd.shape, int))
+        nan = np.full(gd.shape, np.nan)
+        return self._analyse(gd, sig, err, st, nan, nan, np.zeros(gd.shape, int))
 
     # ----------------------------------------------------------------- analysis
     def _analyse(
@@ -205,11 +224,12 @@ class FlowCurve(_base._Compute):
         err: NDArray[np.float64],
         stationary: NDArray[np.bool_],
         drift_z: NDArray[np.float64],
+        trend_t: NDArray[np.float64],
         n_samples: NDArray[np.int_],
     ) -> Self:
         order = np.argsort(-gd)
         gd, sig, err, stationary = gd[order], sig[order], err[order], stationary[order]
-        drift_z, n_samples = drift_z[order], n_samples[order]
+        drift_z, trend_t, n_samples = drift_z[order], trend_t[order], n_samples[order]
         usable = (sig > 0) & np.isfinite(sig)
         if self.exclude_nonstationary:
             usable &= stationary
@@ -234,6 +254,7 @@ class FlowCurve(_base._Compute):
             stress_err=err,
             stationary=stationary,
             drift_z=drift_z,
+            trend_t=trend_t,
             n_samples=n_samples,
             usable=usable,
             power_law_K=K,
@@ -309,6 +330,11 @@ class FlowCurve(_base._Compute):
     def drift_z(self) -> NDArray[np.float64]:
         """Per run: |second-half mean - first-half mean| / combined block error."""
         return self._get("drift_z")
+
+    @property
+    def trend_t(self) -> NDArray[np.float64]:
+        """Per run: |slope|/standard error of the block means against time (a drift)."""
+        return self._get("trend_t")
 
     @property
     def n_samples(self) -> NDArray[np.int_]:
@@ -400,7 +426,7 @@ class FlowCurve(_base._Compute):
 
     def to_dict(self) -> dict[str, Any]:
         """Results, JSON-ready."""
-        keys = ["shear_rate", "stress", "stress_err", "stationary", "drift_z", "usable",
+        keys = ["shear_rate", "stress", "stress_err", "stationary", "drift_z", "trend_t", "usable",
                 "power_law_K", "power_law_alpha", "power_law_alpha_err", "gamma_dot_c",
                 "gamma_dot_c_bracket", "gamma_dot_c_status", "hb_yield_stress", "hb_K",
                 "hb_n", "hb_errors", "hb_chi2_reduced", "hb_rms_relative", "hb_r2_log"]  # fmt: skip

@@ -7,6 +7,7 @@ Every function takes arrays and an optional ``ax`` and returns the Axes.  `new_f
 from __future__ import annotations
 
 import math
+from contextlib import AbstractContextManager
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +19,7 @@ from numpy.typing import ArrayLike
 
 __all__ = [
     "MARKERS",
+    "figure_style",
     "new_figure",
     "plot_flow_curve",
     "plot_local_phase",
@@ -48,8 +50,15 @@ _STYLE: Any = {
     "ytick.right": True,
     "legend.frameon": False,
     "savefig.dpi": 200,
-    "mathtext.fontset": "cm",
+    "font.family": "serif",
+    "font.serif": ["DejaVu Serif"],
+    "mathtext.fontset": "dejavuserif",
 }
+
+
+def figure_style() -> AbstractContextManager[None]:
+    """Context manager with the publication style (fonts, ticks, legends) of foamshear figures."""
+    return plt.rc_context(_STYLE)
 
 
 def new_figure(

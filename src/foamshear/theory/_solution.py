@@ -64,10 +64,10 @@ def shape_function(
 def strain_function(
     y: NDArray[np.float64], k: NDArray[np.complex128], Ly: float
 ) -> NDArray[np.complex128]:
-    """dF/dy = k cos(ky)/sin(kL_y) = k e^{ik(y-L)} (1 + e^{-2iky}) / g(L_y) (1/σ), overflow-free."""
+    """dF/dy = k cos(ky)/sin(kL_y) = ik e^{ik(y-L)} (1 + e^{-2iky})/g(L_y) (1/σ), overflow-free."""
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         gL = _one_minus_exp(-2j * k * Ly)
-        return k * np.exp(1j * k * (y - Ly)) * (1.0 + np.exp(-2j * k * y)) / gL
+        return 1j * k * np.exp(1j * k * (y - Ly)) * (1.0 + np.exp(-2j * k * y)) / gL
 
 
 def _sinc_minus_one(z: NDArray[np.complex128]) -> NDArray[np.complex128]:
