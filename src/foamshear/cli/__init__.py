@@ -12,6 +12,11 @@ app = typer.Typer(
 )
 
 # --- registration of the areas (one line each) ---
+from foamshear.cli import engine as _engine  # noqa: E402
+
+app.command("pack")(_engine.pack)
+app.add_typer(_engine.run_app, name="run")
+app.command("demo")(_engine.demo)
 
 
 def main() -> None:
