@@ -246,8 +246,10 @@ def demo(
         )
         output.mkdir(parents=True, exist_ok=True)
         with progress_bar(f"omega={omega:g}") as update:
-            run = simulate_oscillatory(pk, omega=omega, damping=damping, cycles=cycles,
-                                       transient_cycles=transient_cycles, progress=update)  # fmt: skip
+            run = simulate_oscillatory(
+                pk, omega=omega, damping=damping, cycles=cycles,
+                transient_cycles=transient_cycles, progress=update,
+            )  # fmt: skip
         run.save(output)
         s = _write_summary(output, run)
     print(
