@@ -10,7 +10,7 @@ import tempfile
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
-__all__ = ["atomic_outputs"]
+__all__ = ["atomic_outputs", "staged_directory"]
 
 
 @contextlib.contextmanager
@@ -49,3 +49,21 @@ def atomic_outputs(finals: Sequence[Path | str]) -> Iterator[list[Path]]:
                 shutil.rmtree(tmp, ignore_errors=True)
             elif tmp.exists():
                 tmp.unlink()
+
+
+@contextlib.contextmanager
+def staged_directory(directory: Path | str) -> Iterator[Path]:
+    """Yield an empty hidden folder inside ``directory``; on success move every file written into it
+    up into ``directory`` (each by an atomic rename), on failure delete it with its contents.
+
+    Use it for a set of outputs whose writers choose their own file names (figures as PDF + PNG).
+    """
+    out = Path(directory)
+    out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix=".staged.", dir=out) as name:
+        stage = Path(name)
+        yield stage
+        for f in sorted(stage.iterdir()):
+            if (out / f.name).is_dir():
+                shutil.rmtree(out / f.name)
+            os.replace(f, out / f.name)

@@ -49,8 +49,9 @@ class RaftAnalysis:
         The binned kinematics (:func:`~foamshear.experiment.profiles.build_dataset`) plus ``delta``
         (bin) and ``delta_err`` [rad], the local phase behind the paddle fitted to ``vx`` by
         `foamshear.analysis.LocalPhase` (NaN in bins that miss a velocity in some frame pair), and
-        the attributes ``total_phase`` (Δ = δ(bottom bin) − δ(top bin), `TotalPhase`),
-        ``total_phase_err`` and ``delta_bottom``.
+        the attributes ``total_phase`` (Δ = δ(bottom bin) − δ(top bin), `TotalPhase`), its errors
+        ``total_phase_err`` (from the within-bin rms, the paper's error bar) and
+        ``total_phase_fit_err`` (the least-squares error of the fit), and ``delta_bottom``.
     tracks : DataFrame
         The linked positions (trackpy's conventions, image px).
     features : DataFrame or None
@@ -104,6 +105,7 @@ class RaftAnalysis:
             "omega": float(a["omega"]),
             "total_phase": self.total_phase,
             "total_phase_err": float(a["total_phase_err"]),
+            "total_phase_fit_err": float(a["total_phase_fit_err"]),
             "delta_bottom": float(a["delta_bottom"]),
             "n_bins": int(a["n_bins"]),
             "n_tracks": int(a["n_tracks"]),
@@ -137,6 +139,7 @@ def analyze_video(
     drive: Drive,
     *,
     n_bins: int = 20,
+    frame_step: int = 1,
     segmentation: Segmentation | None = None,
     search_range_px: float | None = None,
     memory: int = 3,
@@ -152,6 +155,9 @@ def analyze_video(
     drive : Drive
     n_bins : int
         Bins across the gap.
+    frame_step : int
+        Velocities from frames k and k + frame_step (1: consecutive frames; see
+        :func:`~foamshear.experiment.profiles.build_dataset`).
     segmentation : Segmentation, optional
         Default: :func:`default_segmentation`.
     search_range_px : float, optional
@@ -185,7 +191,13 @@ def analyze_video(
         search_range_px = min(0.6 * d, max(0.3 * d, 2.0 * step_px))
     tracks = link_tracks(features, search_range_px=search_range_px, memory=memory)
     dataset = _dataset_with_phase(
-        tracks, acquisition, drive, phase0=phase0, n_bins=n_bins, source=frames.source
+        tracks,
+        acquisition,
+        drive,
+        phase0=phase0,
+        n_bins=n_bins,
+        frame_step=frame_step,
+        source=frames.source,
     )
     return RaftAnalysis(dataset=dataset, tracks=tracks, features=features, paddle_x=paddle_x)
 
@@ -196,11 +208,12 @@ def analyze_tracks(
     drive: Drive,
     *,
     n_bins: int = 20,
+    frame_step: int = 1,
 ) -> RaftAnalysis:
     """Analyse a table of tracked positions (CSV/Parquet path or DataFrame, trackpy's conventions).
 
     The drive must carry its phase reference ``phase0``: a table has no images to track the paddle
-    in.
+    in.  ``n_bins`` and ``frame_step`` as in :func:`analyze_video`.
     """
     from foamshear.experiment.io import read_tracks
 
@@ -216,7 +229,13 @@ def analyze_tracks(
             "give the paddle's phase0"
         )
     dataset = _dataset_with_phase(
-        tracks, acquisition, drive, phase0=drive.phase0, n_bins=n_bins, source=source
+        tracks,
+        acquisition,
+        drive,
+        phase0=drive.phase0,
+        n_bins=n_bins,
+        frame_step=frame_step,
+        source=source,
     )
     return RaftAnalysis(dataset=dataset, tracks=tracks)
 
@@ -228,6 +247,7 @@ def _dataset_with_phase(
     *,
     phase0: float,
     n_bins: int,
+    frame_step: int,
     source: str,
 ) -> xr.Dataset:
     """The binned dataset plus δ(y) (``delta``, ``delta_err``) and Δ (``total_phase``)."""
@@ -238,6 +258,7 @@ def _dataset_with_phase(
         amplitude_mm=drive.amplitude_mm,
         phase0=phase0,
         n_bins=n_bins,
+        frame_step=frame_step,
         source=source,
     )
     keep = _complete_mask(ds, "vx")
@@ -254,6 +275,7 @@ def _dataset_with_phase(
         ds[name] = ("bin", full, {"units": "rad", "fit": "LocalPhase(quantity='vx')"})
     ds.attrs["total_phase"] = total.Delta
     ds.attrs["total_phase_err"] = total.Delta_err
+    ds.attrs["total_phase_fit_err"] = total.Delta_fit_err
     ds.attrs["delta_bottom"] = total.delta_bottom
     return ds
 

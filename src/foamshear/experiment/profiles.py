@@ -11,6 +11,11 @@ Conventions (SPEC §5, and the paper's experimental methods):
   of its track's mean height for the whole video (Lagrangian bins, as in the simulations).
 * Velocities come from consecutive frames, v_x = (x_{k+1} − x_k) · fps, and are assigned to the time
   half-way between the frames; the dataset's ``time`` axis is that of these mid-frame instants.
+  With ``frame_step`` s > 1 they come from frames k and k + s, v_x = (x_{k+s} − x_k) fps/s, at
+  (k + s/2)/fps: for slow drives, where a bubble moves a small fraction of a pixel per frame and
+  the position noise (≈ 0.1 px) dominates a one-frame difference.  The centred difference keeps the
+  phase; it scales the amplitude by sinc(ωs/2fps), which is > 0.99 for s < 0.08 fps·2π/ω (fewer
+  than one frame step per 1/12 period).
 * Time is shifted so that the paddle moves as x_b(t) = A sin(ω t): with the paddle at
   A sin(ω k/fps + φ_0) in frame k, t = (k + ½)/fps + φ_0/ω.  Phases fitted on this axis are the lags
   behind the paddle, with the simulations' sign (δ > 0: the bin lags).
@@ -140,6 +145,7 @@ def build_dataset(
     amplitude_mm: float,
     phase0: float,
     n_bins: int = 20,
+    frame_step: int = 1,
     source: str = "",
 ) -> xr.Dataset:
     """Bin tracked bubbles into the oscillatory Run schema, lengths in mm and times in s.
@@ -157,6 +163,8 @@ def build_dataset(
         φ_0, rad: the paddle is at A sin(ω k/fps + φ_0) in frame k.
     n_bins : int
         Bins across the gap (≥ 2).
+    frame_step : int
+        s ≥ 1: velocities from frames k and k + s (1: consecutive frames).
     source : str
         Recorded in the attributes.
 
@@ -175,6 +183,8 @@ def build_dataset(
     """
     if int(n_bins) != n_bins or n_bins < 2:
         raise ValueError(f"n_bins must be an integer >= 2, got {n_bins}")
+    if int(frame_step) != frame_step or frame_step < 1:
+        raise ValueError(f"frame_step must be an integer >= 1, got {frame_step}")
     n_bins = int(n_bins)
     table = validate_tracks(tracks)
     fps = acquisition.fps
@@ -193,14 +203,19 @@ def build_dataset(
     track_bin[(y_mean < 0) | (y_mean >= Ly)] = -1
     count = np.bincount(track_bin[track_bin >= 0], minlength=n_bins)
 
-    # velocities from consecutive frames of one track (rows sorted by particle, frame)
-    n_mid = int(frame.max())  # mid-frame instants k + 1/2, k = 0 .. F − 2
+    # velocities from frames k and k + s of one track (rows sorted by particle, frame)
+    s = int(frame_step)
+    n_mid = int(frame.max()) + 1 - s  # instants k + s/2, k = 0 .. F − 1 − s
     if n_mid < 2:
-        raise ValueError("the tracks span fewer than three frames")
-    step = (codes[1:] == codes[:-1]) & (frame[1:] - frame[:-1] == 1)
-    b = track_bin[codes[:-1][step]]
-    k = frame[:-1][step]
-    v = (x[1:] - x[:-1])[step] * fps
+        raise ValueError(f"the tracks span fewer than {s + 2} frames")
+    key = codes.astype(np.int64) * (int(frame.max()) + 1 + s) + frame
+    later = np.searchsorted(key, key + s)
+    pair = later < key.size
+    pair[pair] = key[later[pair]] == key[pair] + s
+    first, second = np.flatnonzero(pair), later[pair]
+    b = track_bin[codes[first]]
+    k = frame[first]
+    v = (x[second] - x[first]) * (fps / s)
     keep = b >= 0
     idx = k[keep] * n_bins + b[keep]
     v = v[keep]
@@ -218,7 +233,7 @@ def build_dataset(
             "have a velocity in most frames (check wall_rows, the diameters and the search range)"
         )
 
-    time = (np.arange(n_mid) + 0.5) / fps + phase0 / omega
+    time = (np.arange(n_mid) + 0.5 * s) / fps + phase0 / omega
     period = 2 * math.pi / omega
     if time[-1] - time[0] < period:
         raise ValueError(
@@ -272,6 +287,7 @@ def build_dataset(
             "n_bins": n_bins,
             "bin_height": Ly / n_bins,
             "n_tracks": n_tracks,
+            "frame_step": s,
             "length_unit": "mm",
             "time_unit": "s",
             "binning": "Lagrangian: each track in the bin of its mean height",
