@@ -17,6 +17,9 @@ from foamshear.cli import engine as _engine  # noqa: E402
 app.command("pack")(_engine.pack)
 app.add_typer(_engine.run_app, name="run")
 app.command("demo")(_engine.demo)
+from foamshear.cli import experiment as _experiment  # noqa: E402
+
+app.add_typer(_experiment.app, name="experiment")
 
 
 def main() -> None:
