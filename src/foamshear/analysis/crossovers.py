@@ -208,6 +208,10 @@ class PhaseCrossover(_base._Compute):
     low_range, high_range : (float, float), optional
         Override of the automatic split: the ω ranges (1/τ, inclusive) of the low- and
         high-frequency regimes, each then fitted by its own power law.  Give both or neither.
+    fit_range : (float, float), optional
+        Only points with ω in this range (1/τ, inclusive) enter the automatic fit, e.g. to keep
+        out a third regime (for Kelvin–Voigt, Δ ∝ √ω above ω^l_nl).  Points outside it still
+        count for `omega_sign_changes` and are reported in `n_outside`.
     form : {"smooth", "sharp"}
         Automatic fit: "sharp" is the continuous broken power law whose break is scanned over
         the sampled range; "smooth" (default) starts from that scan and lets the crossover have a
@@ -238,6 +242,7 @@ class PhaseCrossover(_base._Compute):
         m: float | None = None,
         low_range: tuple[float, float] | None = None,
         high_range: tuple[float, float] | None = None,
+        fit_range: tuple[float, float] | None = None,
         form: Form = "smooth",
         min_points: int = 3,
         uncertainty: Uncertainty = "covariance",
@@ -250,7 +255,8 @@ class PhaseCrossover(_base._Compute):
             raise ValueError(f"m must be a finite exponent or None, got {m!r}")
         if (low_range is None) != (high_range is None):
             raise ValueError("low_range and high_range must be given together (or neither)")
-        for name, r in (("low_range", low_range), ("high_range", high_range)):
+        for name, r in (("low_range", low_range), ("high_range", high_range),
+                        ("fit_range", fit_range)):  # fmt: skip
             if r is not None and not (len(r) == 2 and 0 < float(r[0]) < float(r[1])):
                 raise ValueError(f"{name} must be (low, high) with 0 < low < high")
         if int(min_points) < 2:
@@ -263,6 +269,7 @@ class PhaseCrossover(_base._Compute):
             raise ValueError(f"n_bootstrap must be >= 10, got {n_bootstrap!r}")
         self.m_fixed = None if m is None else float(m)
         self.form: Form = form
+        self.fit_range = fit_range
         self.low_range = low_range
         self.high_range = high_range
         self.min_points = int(min_points)
@@ -349,6 +356,11 @@ class PhaseCrossover(_base._Compute):
             ]
         )
         use = np.isfinite(d_all) & (d_all > 0)
+        inside = np.ones(w_all.shape, bool)
+        if self.fit_range is not None:
+            inside = (w_all >= self.fit_range[0]) & (w_all <= self.fit_range[1])
+        n_dropped = int(np.count_nonzero(inside & ~use))
+        use &= inside
         if weighted:
             if np.any(~(e_all[use] > 0)):
                 raise ValueError("Delta_err must be > 0 where Delta > 0")
@@ -397,7 +409,8 @@ class PhaseCrossover(_base._Compute):
             chi2=fit["chi2"],
             dof=fit["dof"],
             n_used=n_used,
-            n_dropped=int(w_all.size - n_used),
+            n_dropped=n_dropped,
+            n_outside=int(np.count_nonzero(~inside)),
             bracketed=bool(
                 np.count_nonzero(fit["low"]) >= 2 and np.count_nonzero(fit["high"]) >= 2
             ),
@@ -460,8 +473,13 @@ class PhaseCrossover(_base._Compute):
 
     @property
     def n_dropped(self) -> int:
-        """Points left out of the log fit because Δ ≤ 0 or not finite."""
+        """Points (inside `fit_range`) left out of the log fit because Δ ≤ 0 or not finite."""
         return int(self._get("n_dropped"))
+
+    @property
+    def n_outside(self) -> int:
+        """Points outside `fit_range` (not fitted, whatever their sign)."""
+        return int(self._get("n_outside"))
 
     @property
     def omega_sign_changes(self) -> NDArray[np.float64]:
@@ -491,8 +509,8 @@ class PhaseCrossover(_base._Compute):
     def to_dict(self) -> dict[str, Any]:
         """Scalar results, JSON-ready (ω sorted ascending)."""
         keys = ["omega_p", "omega_p_err", "Delta_p", "n", "n_err", "m", "m_err", "kappa",
-                "n_used", "n_dropped", "bracketed", "omega_sign_changes", "method", "omega",
-                "Delta", "Delta_err"]  # fmt: skip
+                "n_used", "n_dropped", "n_outside", "bracketed", "omega_sign_changes", "method",
+                "omega", "Delta", "Delta_err"]  # fmt: skip
         out = {k: _base.json_value(self._get(k)) for k in keys}
         out["chi2_reduced"] = _base.json_value(self.chi2_reduced)
         out["m_fixed"] = self.m_fixed is not None
@@ -511,5 +529,6 @@ class PhaseCrossover(_base._Compute):
             n=self.n,
             m=self.m,
             kappa=self.kappa,
+            fitted=self._get("used"),
             ax=ax,
         )

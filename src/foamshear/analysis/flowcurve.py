@@ -100,7 +100,9 @@ class FlowCurve(_base._Compute):
     transient_strain : float
         Samples with accumulated strain below this are discarded (steady runs only).
     transient_time : float
-        Samples with time (τ, since the start of shearing) below this are discarded too.
+        Samples with time (τ, since the start of shearing) below this are discarded too.  The
+        defaults keep the second half of a run of the engine's default length
+        (``simulate_steady``: strain 1 and at least 300 τ).
     n_blocks : int
         Blocks for the error of each mean (even, ≥ 4: each half gets n_blocks/2 blocks).
     stationarity_p : float
@@ -119,8 +121,8 @@ class FlowCurve(_base._Compute):
         self,
         n_high: int = 4,
         deviation: float = 0.10,
-        transient_strain: float = 1.0,
-        transient_time: float = 500.0,
+        transient_strain: float = 0.5,
+        transient_time: float = 150.0,
         n_blocks: int = 10,
         stationarity_p: float = 1e-3,
         exclude_nonstationary: bool = True,

@@ -166,8 +166,9 @@ def plot_profile_shape(
     ax = _axes(ax)
     w = np.asarray(omega, float)
     ax.plot(w, max_abs_deviation, "o-", label=r"$\max_y |f - y/L_y|$")
-    ax.plot(w, np.maximum(np.asarray(max_below, float), 1e-6), "s-", mfc="none",
-            label=r"$\max_y (y/L_y - f)$")  # fmt: skip
+    below = np.asarray(max_below, float)
+    ax.plot(w, np.where(below > 0, below, np.nan), "s-", mfc="none",
+            label=r"$\max_y (y/L_y - f)$ (where > 0)")  # fmt: skip
     ax.axhline(tau, color="0.4", lw=0.8, ls="--", label=rf"$\tau = {tau:g}$")
     for value, name, color in ((omega_nl, r"\omega_{nl}", "C2"), (omega_d, r"\omega_d", "C3")):
         if math.isfinite(value):
@@ -194,25 +195,37 @@ def plot_total_phase(
     ax: Axes | None = None,
     label: str | None = None,
     marker: str = "o",
+    fitted: ArrayLike | None = None,
 ) -> Axes:
-    """Δ(ω) on a log ω axis and a symlog Δ axis, so that negative Δ stay visible."""
+    """Δ(ω) on log axes; if any Δ ≤ 0, a symlog Δ axis so that the negative values stay visible.
+
+    ``fitted`` (bool per point) marks the points used in a fit; the others are drawn open/grey.
+    """
     ax = _axes(ax)
     w, d = np.asarray(omega, float), np.asarray(Delta, float)
     err = None if Delta_err is None else np.asarray(Delta_err, float)
     if err is not None and not np.any(np.isfinite(err)):
         err = None
+    use = np.ones(w.shape, bool) if fitted is None else np.asarray(fitted, bool)
     pos = d > 0
-    ax.errorbar(w[pos], d[pos], yerr=None if err is None else err[pos], fmt=marker, capsize=1.5,
-                label=label)  # fmt: skip
-    if np.any(~pos):
-        ax.errorbar(w[~pos], d[~pos], yerr=None if err is None else err[~pos], fmt=marker,
-                    mfc="none", color="C3", capsize=1.5, label=r"$\Delta \leq 0$")  # fmt: skip
+
+    def draw(sel: np.ndarray, **style: object) -> None:
+        if np.any(sel):
+            ax.errorbar(w[sel], d[sel], yerr=None if err is None else err[sel], fmt=marker,
+                        capsize=1.5, **style)  # type: ignore[arg-type]  # fmt: skip
+
+    draw(pos & use, label=label)
+    draw(pos & ~use, mfc="none", color="0.55", label="not fitted")
+    draw(~pos, mfc="none", color="C3", label=r"$\Delta \leq 0$")
     ax.set_xscale("log")
-    ax.set_yscale("symlog", linthresh=_symlog_threshold(d))
-    ax.axhline(0.0, color="0.6", lw=0.6)
+    if np.any(~pos):
+        ax.set_yscale("symlog", linthresh=_symlog_threshold(d))
+        ax.axhline(0.0, color="0.6", lw=0.6)
+    else:
+        ax.set_yscale("log")
     ax.set_xlabel(r"$\omega$ ($\tau^{-1}$)")
     ax.set_ylabel(r"$\Delta$ (rad)")
-    if label or np.any(~pos):
+    if label or np.any(~pos) or np.any(~use):
         ax.legend()
     return ax
 
@@ -226,19 +239,20 @@ def plot_phase_crossover(
     n: float,
     m: float,
     kappa: float = 0.0,
+    fitted: ArrayLike | None = None,
     ax: Axes | None = None,
 ) -> Axes:
-    """Δ(ω) (symlog) with the two fitted power laws, the fitted curve and ω_p."""
-    ax = plot_total_phase(omega, Delta, Delta_err, ax=ax, label="data")
+    """Δ(ω) with the two fitted power laws, the fitted curve and ω_p (over the fitted range)."""
+    ax = plot_total_phase(omega, Delta, Delta_err, ax=ax, label="data", fitted=fitted)
     w = np.asarray(omega, float)
+    if fitted is not None and np.any(fitted):
+        w = w[np.asarray(fitted, bool)]
     grid = np.geomspace(w.min(), w.max(), 200)
     lo, hi = grid[grid <= omega_p * 3], grid[grid >= omega_p / 3]
-    ax.plot(
-        lo, Delta_p * (lo / omega_p) ** n, "--", color="C0", lw=1, label=rf"$\omega^{{{n:.2f}}}$"
-    )
-    ax.plot(
-        hi, Delta_p * (hi / omega_p) ** m, "-", color="C1", lw=1, label=rf"$\omega^{{{m:.2f}}}$"
-    )
+    ax.plot(lo, Delta_p * (lo / omega_p) ** n, "--", color="C0", lw=1,
+            label=rf"$\propto\omega^{{{n:.2f}}}$")  # fmt: skip
+    ax.plot(hi, Delta_p * (hi / omega_p) ** m, "-", color="C1", lw=1,
+            label=rf"$\propto\omega^{{{m:.2f}}}$")  # fmt: skip
     if kappa > 0:
         s = np.log(grid / omega_p)
         fit = Delta_p * np.exp(n * s - kappa * np.logaddexp(0.0, (n - m) * s / kappa))
@@ -304,6 +318,7 @@ def plot_moduli(
     """G'(ω) and G''(ω) on log–log axes (non-positive values left out, and said so)."""
     ax = _axes(ax)
     w = np.asarray(omega, float)
+    hidden = []
     for vals, errs, name, mk in (
         (G_storage, G_storage_err, "G'", "o"),
         (G_loss, G_loss_err, "G''", "s"),
@@ -314,11 +329,10 @@ def plot_moduli(
         ax.errorbar(w[pos], v[pos], yerr=None if e is None else e[pos], fmt=mk + "-", capsize=1.5,
                     mfc="none" if mk == "s" else None, label=f"${name}$")  # fmt: skip
         if np.any(~pos):
-            ax.text(0.02, 0.02, f"{name} ≤ 0 at {np.count_nonzero(~pos)} ω not shown",
-                    transform=ax.transAxes, fontsize=7)  # fmt: skip
+            hidden.append(f"{name} ≤ 0 at {np.count_nonzero(~pos)} ω (not shown)")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel(r"$\omega$ ($\tau^{-1}$)")
     ax.set_ylabel(r"modulus ($\epsilon/\sigma^2$)")
-    ax.legend()
+    ax.legend(title="\n".join(hidden) or None, title_fontsize=7)
     return ax

@@ -343,7 +343,7 @@ class ComplexModulus:
         dev = f - s
         bad = ~np.isfinite(dev)
         abs_dev = np.where(bad, np.inf, np.abs(dev)).max(axis=-1)
-        below = np.where(bad, np.inf, -dev).max(axis=-1)
+        below = np.where(bad, np.inf, -dev).max(axis=-1) + 0.0  # no -0.0
         return abs_dev, below
 
     @property

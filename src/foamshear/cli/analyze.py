@@ -1,0 +1,311 @@
+"""``foamshear analyze RUN_DIR...``: phase, profiles, crossovers, moduli and flow curve of runs.
+
+Each RUN_DIR holds ``run.nc`` (the Run dataset of ARCHITECTURE.md; a path to the file itself is
+accepted too).  Oscillatory runs give, per run, δ(y), Δ, the velocity profile and G', G''; over
+all oscillatory runs, ω_nl and ω_d (`ProfileShape`) and ω_p, n (`PhaseCrossover`).  Steady runs
+give the flow curve and γ̇_c (`FlowCurve`).  Written to OUT:
+
+* ``summary.json``: every scalar result (and, for analyses that could not run, the reason);
+* ``oscillatory.nc``: one row per oscillatory run (ω, Δ, δ(bottom bin), G', G'', ...);
+* ``<run>_analysis.nc``: per-bin δ(y) and the normalised profile of each oscillatory run;
+* ``flow_curve.nc`` and figures (PDF + PNG) unless ``--no-figures``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Annotated, Any, Literal, cast
+
+import numpy as np
+import typer
+import xarray as xr
+
+from foamshear.analysis import (
+    FlowCurve,
+    LocalPhase,
+    Moduli,
+    PhaseCrossover,
+    ProfileShape,
+    TotalPhase,
+    VelocityProfile,
+)
+from foamshear.analysis._base import json_value
+
+__all__ = ["analyze"]
+
+
+def _fail(message: str) -> typer.Exit:
+    typer.echo(f"Error: {message}", err=True)
+    return typer.Exit(2)
+
+
+def _load(path: Path) -> xr.Dataset:
+    file = path / "run.nc" if path.is_dir() else path
+    if not file.is_file():
+        raise _fail(f"{str(path)!r} has no run.nc")
+    try:
+        with xr.open_dataset(file, engine="h5netcdf") as ds:
+            return ds.load()
+    except Exception as exc:  # any reader error: one line, no traceback
+        raise _fail(
+            f"{str(file)!r} is not a readable Run NetCDF file ({type(exc).__name__})"
+        ) from None
+
+
+def _labels(paths: list[Path]) -> list[str]:
+    seen: dict[str, int] = {}
+    out = []
+    for p in paths:
+        name = (p if p.is_dir() else p.parent).name or "run"
+        seen[name] = seen.get(name, 0) + 1
+        out.append(name if seen[name] == 1 else f"{name}_{seen[name]}")
+    return out
+
+
+def _protocol(ds: xr.Dataset) -> str:
+    protocol = str(ds.attrs.get("protocol", ""))
+    if protocol in ("oscillatory", "steady"):
+        return protocol
+    return "steady" if "shear_rate" in ds.attrs else "oscillatory"
+
+
+def analyze(
+    run_dirs: Annotated[list[Path], typer.Argument(help="Run directories, each with run.nc.")],
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", help="Output directory (default: <first run's parent>/analysis)."),
+    ] = None,
+    quantity: Annotated[
+        str, typer.Option("--quantity", help="Fit the phase on 'ux' (displacement) or 'vx'.")
+    ] = "ux",
+    normalize: Annotated[
+        str, typer.Option("--normalize", help="v_x(L_y) is 'drive' (Aω), 'top_bin' or 'none'.")
+    ] = "drive",
+    tau: Annotated[float, typer.Option("--tau", help="Profile tolerance for ω_nl, ω_d.")] = 0.05,
+    m: Annotated[
+        float | None,
+        typer.Option("--m", help="Fix the high-frequency exponent of Δ(ω) (default: fitted)."),
+    ] = None,
+    fit_omega_min: Annotated[
+        float | None, typer.Option("--fit-omega-min", help="Lowest ω in the Δ(ω) fit.")
+    ] = None,
+    fit_omega_max: Annotated[
+        float | None, typer.Option("--fit-omega-max", help="Highest ω in the Δ(ω) fit.")
+    ] = None,
+    form: Annotated[
+        str, typer.Option("--form", help="Broken power law of Δ(ω): 'smooth' or 'sharp'.")
+    ] = "smooth",
+    n_high: Annotated[
+        int, typer.Option("--n-high", help="High-rate points in the flow-curve power law.")
+    ] = 4,
+    transient_strain: Annotated[
+        float, typer.Option("--transient-strain", help="Steady runs: strain discarded.")
+    ] = 0.5,
+    transient_time: Annotated[
+        float, typer.Option("--transient-time", help="Steady runs: time (τ) discarded.")
+    ] = 150.0,
+    figures: Annotated[bool, typer.Option("--figures/--no-figures", help="Write figures.")] = True,
+) -> None:
+    """Analyse runs: δ(y), Δ, profiles, ω_nl, ω_d, ω_p, n, G', G'' and the flow curve."""
+    if not run_dirs:
+        raise _fail("give at least one RUN_DIR")
+    try:
+        local = LocalPhase(quantity=cast(Literal["ux", "vx"], quantity))
+        profile_cfg = VelocityProfile(
+            normalize=cast(Literal["drive", "top_bin", "none"], normalize)
+        )
+        shape = ProfileShape(tau=tau)
+        fit_range = None
+        if fit_omega_min is not None or fit_omega_max is not None:
+            low = fit_omega_min if fit_omega_min is not None else 1e-300
+            fit_range = (low, fit_omega_max if fit_omega_max is not None else math.inf)
+        crossover = PhaseCrossover(
+            m=m, form=cast(Literal["smooth", "sharp"], form), fit_range=fit_range
+        )
+        flow = FlowCurve(n_high=n_high, transient_strain=transient_strain,
+                         transient_time=transient_time)  # fmt: skip
+    except ValueError as exc:
+        raise _fail(str(exc)) from None
+    out_dir = out if out is not None else run_dirs[0].resolve().parent / "analysis"
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise _fail(f"cannot create {str(out_dir)!r}: {exc.strerror or exc}") from None
+
+    datasets = [_load(p) for p in run_dirs]
+    labels = _labels(run_dirs)
+    summary: dict[str, Any] = {"runs": [], "inputs": [str(p) for p in run_dirs]}
+    osc: list[dict[str, Any]] = []
+    steady: list[xr.Dataset] = []
+    for label, ds in zip(labels, datasets, strict=True):
+        if _protocol(ds) == "steady":
+            steady.append(ds)
+            rate = json_value(ds.attrs.get("shear_rate"))
+            summary["runs"].append({"run": label, "protocol": "steady", "shear_rate": rate})
+            continue
+        try:
+            lp = LocalPhase(quantity=local.quantity).compute(ds)
+            tp = TotalPhase().compute(lp)
+            vp = VelocityProfile(normalize=profile_cfg.normalize).compute(ds)
+        except ValueError as exc:
+            raise _fail(f"run {label}: {exc}") from None
+        row: dict[str, Any] = {"run": label, "protocol": "oscillatory", **tp.to_dict()}
+        row["max_delta_cycle_spread"] = json_value(float(np.nanmax(lp.delta_cycle_spread)))
+        mo: Moduli | None = None
+        try:
+            mo = Moduli().compute(ds)
+            row.update(G_storage=json_value(mo.G_storage[0]), G_loss=json_value(mo.G_loss[0]),
+                       harmonic_ratio_3=json_value(mo.harmonic_ratio[0, 0]),
+                       harmonic_ratio_5=json_value(mo.harmonic_ratio[0, 1]))  # fmt: skip
+        except ValueError as exc:
+            row["moduli_error"] = str(exc)
+        summary["runs"].append(row)
+        per_run = xr.merge([lp.to_dataset(), vp.to_dataset().drop_vars("y")], compat="override")
+        per_run.attrs = {"run": label, "omega": lp.omega, "Delta": tp.Delta,
+                         "Delta_err": tp.Delta_err}  # fmt: skip
+        per_run.to_netcdf(out_dir / f"{label}_analysis.nc", engine="h5netcdf")
+        osc.append({"label": label, "lp": lp, "tp": tp, "vp": vp, "mo": mo})
+
+    written: list[Path] = [out_dir / f"{r['label']}_analysis.nc" for r in osc]
+    if osc:
+        osc.sort(key=lambda r: r["tp"].omega)
+        omega = np.array([r["tp"].omega for r in osc])
+        table = xr.Dataset(
+            {
+                "Delta": ("run", [r["tp"].Delta for r in osc], {"units": "rad"}),
+                "Delta_err": ("run", [r["tp"].Delta_err for r in osc], {"units": "rad"}),
+                "delta_bottom": ("run", [r["tp"].delta_bottom for r in osc], {"units": "rad"}),
+                "G_storage": ("run", [r["mo"].G_storage[0] if r["mo"] else math.nan for r in osc]),
+                "G_loss": ("run", [r["mo"].G_loss[0] if r["mo"] else math.nan for r in osc]),
+            },
+            coords={"omega": ("run", omega), "label": ("run", [r["label"] for r in osc])},
+        )
+        table.to_netcdf(out_dir / "oscillatory.nc", engine="h5netcdf")
+        written.append(out_dir / "oscillatory.nc")
+        summary["profile_shape"] = _attempt(lambda: shape.compute([r["vp"] for r in osc]).to_dict())
+        summary["phase_crossover"] = _attempt(
+            lambda: crossover.compute(
+                omega, table["Delta"].values, table["Delta_err"].values
+            ).to_dict()
+        )
+    if steady:
+        summary["flow_curve"] = _attempt(lambda: flow.compute(steady).to_dict())
+        if flow.computed:
+            fc_ds = xr.Dataset(
+                {"stress": ("run", flow.stress), "stress_err": ("run", flow.stress_err),
+                 "stationary": ("run", flow.stationary), "usable": ("run", flow.usable)},
+                coords={"shear_rate": ("run", flow.shear_rate)},
+                attrs={"gamma_dot_c": flow.gamma_dot_c, "omega_c": flow.omega_c,
+                       "power_law_alpha": flow.power_law_alpha, "n_high": flow.n_high},
+            )  # fmt: skip
+            fc_ds.to_netcdf(out_dir / "flow_curve.nc", engine="h5netcdf")
+            written.append(out_dir / "flow_curve.nc")
+
+    summary_path = out_dir / "summary.json"
+    summary_path.write_text(json.dumps(summary, indent=2, default=json_value) + "\n")
+    written.append(summary_path)
+    if figures:
+        written += _figures(out_dir, osc, shape, crossover, flow)
+    _report(summary, written)
+
+
+def _attempt(fn: Any) -> dict[str, Any]:
+    """Run an analysis; on a ValueError return its reason instead of failing the whole command."""
+    try:
+        result: dict[str, Any] = fn()
+        return result
+    except ValueError as exc:
+        return {"error": str(exc)}
+
+
+def _figures(
+    out_dir: Path,
+    osc: list[dict[str, Any]],
+    shape: ProfileShape,
+    crossover: PhaseCrossover,
+    flow: FlowCurve,
+) -> list[Path]:
+    from foamshear.plotting.analysis import (
+        MARKERS,
+        figure_style,
+        new_figure,
+        plot_local_phase,
+        plot_moduli,
+        plot_total_phase,
+        plot_velocity_profile,
+        save_figure,
+    )
+
+    paths: list[Path] = []
+    many = len(osc) > 6
+    width = 4.8 if many else 3.6
+
+    def outside_legend(ax: Any) -> None:
+        if many:
+            ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
+                      fontsize=6, ncols=1 if len(osc) <= 16 else 2)  # fmt: skip
+
+    with figure_style():
+        if osc:
+            fig, axes = new_figure(1, 1, width=width, height=3.4)
+            for i, r in enumerate(osc):
+                vp = r["vp"]
+                plot_velocity_profile(
+                    vp.y_over_Ly, vp.profile, vp.profile_err, ax=axes[0, 0],
+                    label=f"ω = {vp.omega:.3g}", marker=MARKERS[i % len(MARKERS)], line=True,
+                )  # fmt: skip
+            outside_legend(axes[0, 0])
+            paths += save_figure(fig, out_dir / "velocity_profiles")
+            fig, axes = new_figure(1, 1, width=width, height=3.4)
+            for r in osc:
+                lp = r["lp"]
+                plot_local_phase(
+                    lp.y, lp.delta, lp.delta_err, ax=axes[0, 0], label=f"ω = {lp.omega:.3g}"
+                )
+            outside_legend(axes[0, 0])
+            paths += save_figure(fig, out_dir / "local_phase")
+            fig, axes = new_figure(1, 1, width=3.8, height=3.0)
+            if crossover.computed:
+                crossover.plot(ax=axes[0, 0])
+            else:
+                plot_total_phase([r["tp"].omega for r in osc], [r["tp"].Delta for r in osc],
+                                 [r["tp"].Delta_err for r in osc], ax=axes[0, 0])  # fmt: skip
+            paths += save_figure(fig, out_dir / "total_phase")
+            if shape.computed:
+                fig, axes = new_figure(1, 1, width=3.6, height=3.0)
+                shape.plot(ax=axes[0, 0])
+                paths += save_figure(fig, out_dir / "profile_shape")
+            mos = [r["mo"] for r in osc if r["mo"] is not None]
+            if mos:
+                fig, axes = new_figure(1, 1, width=3.6, height=3.0)
+                plot_moduli([mo.omega[0] for mo in mos], [mo.G_storage[0] for mo in mos],
+                            [mo.G_loss[0] for mo in mos], [mo.G_storage_err[0] for mo in mos],
+                            [mo.G_loss_err[0] for mo in mos], ax=axes[0, 0])  # fmt: skip
+                paths += save_figure(fig, out_dir / "moduli")
+        if flow.computed:
+            fig, axes = new_figure(1, 1, width=3.8, height=3.0)
+            flow.plot(ax=axes[0, 0])
+            paths += save_figure(fig, out_dir / "flow_curve")
+    return paths
+
+
+def _report(summary: dict[str, Any], written: list[Path]) -> None:
+    for row in summary["runs"]:
+        if row["protocol"] == "oscillatory":
+            typer.echo(
+                f"{row['run']}: omega = {row['omega']:.4g}  Delta = {row['Delta']:.4g} "
+                f"± {row['Delta_err']:.2g} rad  delta_bottom = {row['delta_bottom']:.4g}"
+            )
+    for key, names in (("profile_shape", ("omega_nl", "omega_d")),
+                       ("phase_crossover", ("omega_p", "omega_p_err", "n", "n_err", "n_dropped")),
+                       ("flow_curve", ("gamma_dot_c", "omega_c", "power_law_alpha"))):  # fmt: skip
+        if key in summary:
+            part = summary[key]
+            if "error" in part:
+                typer.echo(f"{key}: not computed ({part['error']})")
+            else:
+                typer.echo(f"{key}: " + "  ".join(f"{n} = {part.get(n)}" for n in names))
+    for p in written:
+        typer.echo(f"wrote {p}")

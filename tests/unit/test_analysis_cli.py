@@ -1,0 +1,102 @@
+"""``foamshear analyze RUN_DIR...`` on theory-made oscillatory runs and synthetic steady runs."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+from typer.testing import CliRunner
+
+from foamshear.analysis import herschel_bulkley
+from foamshear.theory import KelvinVoigt
+
+runner = CliRunner()
+KV = KelvinVoigt(G=0.005 * 4 / 1600, eta=2.0, rho=1.0, Ly=40.0, A=0.8)  # β = 0.005
+
+
+def _write_runs(root: Path, n_osc: int, n_steady: int) -> list[Path]:
+    dirs = []
+    omegas = np.geomspace(KV.omega_p / 30, 0.3 * KV.omega_nl_liquid, n_osc)
+    for i, w in enumerate(omegas):
+        d = root / f"osc_{i:02d}"
+        d.mkdir(parents=True)
+        KV.as_run(w, n_bins=10, cycles=3, n_phase=32).to_netcdf(d / "run.nc", engine="h5netcdf")
+        dirs.append(d)
+    rng = np.random.default_rng(0)
+    for i, g in enumerate(10.0 ** ((np.arange(-24, 8, 2)[:n_steady] + 0.5) / 4)):
+        t = np.linspace(0, max(300.0, 1 / g), 400)
+        s = herschel_bulkley(g, 1e-3, 0.1, 0.5) * (1 + 0.002 * rng.standard_normal(t.size))
+        ds = xr.Dataset(
+            {"strain": ("time", g * t), "shear_stress_wall": ("time", s)},
+            coords={"time": t},
+            attrs={"shear_rate": g, "protocol": "steady"},
+        )
+        d = root / f"steady_{i:02d}"
+        d.mkdir(parents=True)
+        ds.to_netcdf(d / "run.nc", engine="h5netcdf")
+        dirs.append(d)
+    return dirs
+
+
+def test_analyze_writes_summary_tables_and_finds_omega_p(tmp_path: Path) -> None:
+    from foamshear.cli import app
+
+    dirs = _write_runs(tmp_path / "runs", n_osc=10, n_steady=16)
+    out = tmp_path / "out"
+    result = runner.invoke(app, ["analyze", *map(str, dirs), "--out", str(out), "--no-figures"])
+    assert result.exit_code == 0, result.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert len(summary["runs"]) == 26
+    pc = summary["phase_crossover"]
+    # Δ here is between the bin centres nearest the walls, so it is not exactly KV's δ(0)
+    assert pc["omega_p"] == pytest.approx(KV.omega_p, rel=0.05)
+    assert pc["n"] == pytest.approx(3.0, abs=0.15)
+    assert "omega_d" in summary["profile_shape"]
+    fc = summary["flow_curve"]
+    assert fc["gamma_dot_c_status"] == "ok"
+    assert (out / "oscillatory.nc").exists() and (out / "flow_curve.nc").exists()
+    with xr.open_dataset(out / "osc_03_analysis.nc", engine="h5netcdf") as per_run:
+        assert {"delta", "delta_err", "profile", "profile_err"} <= set(per_run.data_vars)
+    assert "phase_crossover: omega_p" in result.output
+
+
+def test_analyze_with_figures_and_too_few_points(tmp_path: Path) -> None:
+    from foamshear.cli import app
+
+    dirs = _write_runs(tmp_path / "runs", n_osc=3, n_steady=0)
+    result = runner.invoke(app, ["analyze", *map(str, dirs)])
+    assert result.exit_code == 0, result.output
+    out = tmp_path / "runs" / "analysis"  # default: next to the runs
+    summary = json.loads((out / "summary.json").read_text())
+    assert "error" in summary["phase_crossover"]  # 3 frequencies cannot define ω_p: said so
+    for name in ("velocity_profiles", "local_phase", "total_phase", "profile_shape", "moduli"):
+        assert (out / f"{name}.png").exists() and (out / f"{name}.pdf").exists()
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--quantity", "uy"], "quantity must be"),
+        (["--tau", "0"], "tau must lie"),
+        (["--form", "curvy"], "form must be"),
+    ],
+)
+def test_analyze_bad_options_and_missing_runs(
+    tmp_path: Path, extra: list[str], message: str
+) -> None:
+    from foamshear.cli import app
+
+    dirs = _write_runs(tmp_path / "runs", n_osc=1, n_steady=0)
+    result = runner.invoke(app, ["analyze", str(dirs[0]), *extra])
+    assert result.exit_code == 2 and message in result.output
+    assert "Traceback" not in result.output
+    missing = runner.invoke(app, ["analyze", str(tmp_path / "nothing")])
+    assert missing.exit_code == 2 and "has no run.nc" in missing.output
+    assert len(missing.output.strip().splitlines()) == 1
+    (tmp_path / "bad").mkdir()
+    (tmp_path / "bad" / "run.nc").write_text("not netcdf")
+    bad = runner.invoke(app, ["analyze", str(tmp_path / "bad")])
+    assert bad.exit_code == 2 and "not a readable Run NetCDF" in bad.output
