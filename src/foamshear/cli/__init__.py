@@ -20,6 +20,11 @@ app.command("demo")(_engine.demo)
 from foamshear.cli import experiment as _experiment  # noqa: E402
 
 app.add_typer(_experiment.app, name="experiment")
+from foamshear.cli import analyze as _analyze  # noqa: E402
+from foamshear.cli import theory as _theory  # noqa: E402
+
+app.add_typer(_theory.app, name="theory")
+app.command("analyze")(_analyze.analyze)
 
 
 def main() -> None:
