@@ -26,9 +26,16 @@ def two_bubble_engine(
     return eng
 
 
-def damped_overlap(t: np.ndarray, delta0: float, rate0: float, damping: float) -> np.ndarray:
-    """Overlap δ(t) of two unit disks (m = 1): δ̈ + 2b δ̇ + 2δ = 0, δ(0) = δ0, δ̇(0) = rate0."""
-    gamma = 2.0 * damping
+def damped_overlap(
+    t: np.ndarray, delta0: float, rate0: float, damping: float, law: str = "contact"
+) -> np.ndarray:
+    """Overlap δ(t) of two unit disks (m = 1) moving along their line of centres.
+
+    δ̈ + γ δ̇ + 2δ = 0, δ(0) = δ0, δ̇(0) = rate0, with γ = 2b for the pair laws (``contact``,
+    ``contact-normal``: the relative velocity is damped) and γ = b for ``reservoir`` (each bubble
+    is damped against the resting background).
+    """
+    gamma = damping if law == "reservoir" else 2.0 * damping
     w2 = 2.0
     disc = np.sqrt(complex(gamma**2 / 4 - w2))
     s1, s2 = -gamma / 2 + disc, -gamma / 2 - disc

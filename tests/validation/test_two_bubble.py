@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from tests.helpers import damped_overlap, separation_history, two_bubble_engine
 
 
