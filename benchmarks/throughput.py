@@ -218,7 +218,7 @@ def main() -> None:
     print(f"| foamshear gear | {gear['dt']:.4g} | {e_gear:.2e} | {gear_rate:,.1f} |")
     match = None
     previous = None
-    for dt in (0.08, 0.04, 0.02, 0.01, 0.005, 0.0025, 0.00125):
+    for dt in (0.08, 0.04, 0.02, 0.01, 0.005, 0.0025, 0.00125, 0.000625):
         lr = lammps_run(packing, 0.1, 2.0, dt)
         err = phase_error(lr, ref)
         rate = lr["steps"] * lr["dt"] / lr["wall"]
@@ -233,11 +233,12 @@ def main() -> None:
             break
         previous = (err, rate)
     if match is None:
-        print(f"\nLAMMPS did not reach the Gear error {e_gear:.2e} down to dt = 0.00125")
+        print(f"\nLAMMPS did not reach the Gear error {e_gear:.2e} down to dt = 0.000625")
     else:
         print(f"\nLAMMPS at the Gear error (interpolated): {match:,.1f} tau/s; at equal accuracy "
               f"foamshear gear / LAMMPS = {gear_rate / match:.1f}x simulated time per "
               "wall-second")  # fmt: skip
+
 
 if __name__ == "__main__":
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")

@@ -29,9 +29,14 @@ from numpy.typing import NDArray
 
 from foamshear import __version__
 from foamshear._kernels.forces import compute_forces, pair_stress
-from foamshear._kernels.integrate import advance_gear5, advance_verlet, place_walls
+from foamshear._kernels.integrate import (
+    BLOWUP_PAIR_ENERGY,
+    advance_gear5,
+    advance_verlet,
+    place_walls,
+)
 from foamshear._kernels.neighbors import build_pairs
-from foamshear._kernels.sampling import bin_stats, deepest_overlap
+from foamshear._kernels.sampling import bin_stats
 from foamshear.integrators import INTEGRATORS, network_rates, stable_dt
 from foamshear.observables import Bins, count_t1_events, make_bins
 from foamshear.packing import BOTTOM, INTERIOR, TOP, Packing
@@ -49,8 +54,6 @@ __all__ = [
 SKIN = 0.4
 #: Default step as a fraction of the stability limit.
 DT_SAFETY = 0.8
-#: A run whose deepest overlap falls below this r/σ_ij has blown up.
-BLOWUP_OVERLAP = 0.5
 
 ProgressCallback = Callable[[int, int], None]
 
@@ -109,7 +112,7 @@ class _Engine:
         self.r3 = np.zeros_like(self.pos)
         self.r4 = np.zeros_like(self.pos)
         self.acc = np.zeros(5)
-        self.obs = np.zeros(8)
+        self.obs = np.zeros(9)
         self._scratch_force = np.zeros_like(self.pos)
         self._stress = np.zeros((3, 2, 2))
         self._place_walls()
@@ -147,20 +150,34 @@ class _Engine:
         if nsteps <= 0:
             return
         if self.integrator == "gear":
-            self.pi, self.pj, self.off = advance_gear5(
+            self.pi, self.pj, self.off, done = advance_gear5(
                 self.pos, self.r1, self.r2, self.r3, self.r4, self.vel, self.force, self.pos0,
                 self.diam, self.roles, self.interior, self.top, self.bottom, self.pi, self.pj,
                 self.off, self.ref, self.lx, 0.0, self.ly, SKIN, self.damping, self.law, self.mass,
                 self.kind, self.p0, self.p1, self.dt, self.step, nsteps, self.acc, self.obs,
             )  # fmt: skip
         else:
-            self.pi, self.pj, self.off = advance_verlet(
+            self.pi, self.pj, self.off, done = advance_verlet(
                 self.pos, self.vel, self.force, self.pos0, self.diam, self.roles, self.interior,
                 self.top, self.bottom, self.pi, self.pj, self.off, self.ref, self.lx, 0.0, self.ly,
                 SKIN, self.damping, self.law, self.mass, self.kind, self.p0, self.p1, self.dt,
                 self.step, nsteps, self.acc, self.obs,
             )  # fmt: skip
-        self.step += nsteps
+        self.step += done
+        if done < nsteps:
+            self._blown_up()
+
+    def _blown_up(self) -> None:
+        worst = self.obs[8]
+        if not np.isfinite(worst) or not np.all(np.isfinite(self.pos)):
+            raise SimulationError(
+                f"the run blew up at t={self.time:.6g} (non-finite forces or positions); reduce dt"
+            )
+        ratio = 1.0 - np.sqrt(2.0 * worst)
+        raise SimulationError(
+            f"the run blew up at t={self.time:.6g}: overlap r/sigma_ij={ratio:.3f} < 0.5 "
+            "(runaway, or a drive too fast for soft bubbles); reduce dt or the drive"
+        )
 
     def begin_gear(self) -> None:
         """Initial Gear history: r1 = dt·v (the walls' r1 is unused)."""
@@ -185,18 +202,9 @@ class _Engine:
 
     def measure(self) -> dict[str, Any]:
         """Observables of the current (corrected) state; does not change the integration."""
-        if not (np.all(np.isfinite(self.pos)) and np.all(np.isfinite(self.vel))):
-            raise SimulationError(
-                f"the run blew up at t={self.time:.6g} (non-finite positions); reduce dt"
-            )
-        worst = deepest_overlap(self.pos, self.pi, self.pj, self.off)
-        if worst < BLOWUP_OVERLAP:
-            raise SimulationError(
-                f"the run blew up at t={self.time:.6g}: overlap r/sigma_ij={worst:.3f} < "
-                f"{BLOWUP_OVERLAP} (runaway, or a drive too fast for soft bubbles); "
-                "reduce dt or the drive"
-            )
         self._evaluate(self._scratch_force)
+        if not (self.obs[8] <= BLOWUP_PAIR_ENERGY and np.all(np.isfinite(self.vel))):
+            self._blown_up()
         pair_stress(
             self.pos, self.vel, self.roles, self.mass, self.pi, self.pj, self.off, self.lx,
             self.ly, self.damping, self.law, self._stress,

@@ -141,3 +141,14 @@ def test_runaway_overlap_stops_with_clear_error():
     packing = Packing(pos, np.ones(4), np.array([1, 1, 0, 2], np.int8), (20.0, 10.0))
     with pytest.raises(SimulationError, match="blew up"):
         simulate_oscillatory(packing, omega=0.5, cycles=1, transient_cycles=0, dt=0.01)
+
+
+def test_blow_up_stops_within_the_failing_step(small_packing, tmp_path):
+    """A drive far too fast for soft bubbles: the kernel stops at the step that fails."""
+    ckpt = tmp_path / "c.npz"
+    with pytest.raises(SimulationError, match="blew up at t=") as info:
+        simulate_oscillatory(small_packing, omega=0.5, amplitude=40.0, cycles=1,
+                             transient_cycles=0, n_phase=8, checkpoint=ckpt)  # fmt: skip
+    t_fail = float(str(info.value).split("t=")[1].split()[0].rstrip(":"))
+    assert t_fail < 2 * np.pi / 0.5 / 8  # before the end of the first sample interval
+    assert "\n" not in str(info.value)

@@ -46,7 +46,7 @@ def test_forces_equal_numpy_twin(n, seed, periodic_y, law):
     pos, vel, diam, roles, lx, ly, hy = _random_config(n, seed, periodic_y)
     pi, pj, off = build_pairs(pos, diam, roles, lx, hy, 0.4, True)
     force = np.zeros_like(pos)
-    out = np.zeros(8)
+    out = np.zeros(9)
     b, v_wall = 1.7, 0.3
     compute_forces(pos, vel, roles, np.flatnonzero(roles == TOP), np.flatnonzero(roles == BOTTOM),
                    pi, pj, off, ly, b, DAMPING_LAWS[law], v_wall, force, out)  # fmt: skip
@@ -87,5 +87,5 @@ def test_sum_of_pair_forces_vanishes_in_periodic_box():
     pi, pj, off = build_pairs(pos, diam, roles, lx, hy, 0.4, False)
     force = np.zeros_like(pos)
     empty = np.zeros(0, np.int64)
-    compute_forces(pos, vel, roles, empty, empty, pi, pj, off, ly, 2.0, 0, 0.0, force, np.zeros(8))
+    compute_forces(pos, vel, roles, empty, empty, pi, pj, off, ly, 2.0, 0, 0.0, force, np.zeros(9))
     assert np.abs(force.sum(axis=0)).max() < 1e-12 * np.abs(force).sum()

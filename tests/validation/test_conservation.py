@@ -32,7 +32,7 @@ def test_momentum_conserved_in_periodic_box(integrator, law):
     code = DAMPING_LAWS[law]
     pi, pj, off = build_pairs(pos, diam, roles, lx, hy, skin, False)
     force = np.zeros_like(pos)
-    obs = np.zeros(8)
+    obs = np.zeros(9)
     compute_forces(pos, vel, roles, empty, empty, pi, pj, off, ly, b, code, 0.0, force, obs)
     p_start = vel.sum(axis=0)
     acc = np.zeros(5)

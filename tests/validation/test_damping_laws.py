@@ -76,7 +76,7 @@ def test_contact_normal_drops_the_tangential_part():
     out = {}
     for law in ("contact", "contact-normal"):
         f = np.zeros_like(pos)
-        obs = np.zeros(8)
+        obs = np.zeros(9)
         compute_forces(pos, vel, roles, empty, empty, pi, pj, off, 15.0, 1.5, DAMPING_LAWS[law],
                        0.0, f, obs)  # fmt: skip
         out[law] = (f, obs)

@@ -42,7 +42,7 @@ def fire_minimize(pos, diam, lx, hy, skin, ftol, max_steps, dt0, dt_max):
     movers = np.arange(n)
     vel = np.zeros((n, 2))
     force = np.zeros((n, 2))
-    obs = np.zeros(8)
+    obs = np.zeros(9)
     f_inc = 1.1
     f_dec = 0.5
     alpha0 = 0.1

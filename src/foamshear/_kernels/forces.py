@@ -5,6 +5,7 @@ The pair laws themselves are in ``foamshear.potentials``; these loops only apply
 
 import math
 
+import numpy as np
 from numba import njit
 
 from foamshear.potentials import RESERVOIR, pair_damping, pair_spring
@@ -39,10 +40,11 @@ def compute_forces(pos, vel, roles, top, bottom, pi, pj, off, ly, b, law, v_wall
         x-velocity of the top wall, for the reservoir law [σ/τ].
     force : ndarray of shape (N, 2)
         Overwritten with the total force on each bubble [ε/σ].
-    out : ndarray of shape (8,)
+    out : ndarray of shape (9,)
         Overwritten with: elastic energy [ε], number of contacts with at least one interior
         bubble, dissipated power D ≥ 0 [ε/τ], force on the top wall (x, y), force on the bottom
-        wall (x, y) [ε/σ], power delivered by the walls −v_wall·F_top,x [ε/τ].
+        wall (x, y) [ε/σ], power delivered by the walls −v_wall·F_top,x [ε/τ], and the largest
+        pair energy (1/2)(1 − r/σ_ij)² [ε] (NaN if anything went non-finite), the blow-up test.
     """
     n = pos.shape[0]
     for i in range(n):
@@ -51,6 +53,7 @@ def compute_forces(pos, vel, roles, top, bottom, pi, pj, off, ly, b, law, v_wall
     energy = 0.0
     ncont = 0
     diss = 0.0
+    umax = 0.0
     for k in range(pi.shape[0]):
         i = pi[k]
         j = pj[k]
@@ -66,6 +69,7 @@ def compute_forces(pos, vel, roles, top, bottom, pi, pj, off, ly, b, law, v_wall
         dvy = vel[i, 1] - vel[j, 1]
         gx, gy = pair_damping(dx, dy, r, dvx, dvy, b, law)
         energy += u
+        umax = max(umax, u)
         ncont += 1
         diss -= gx * dvx + gy * dvy
         fx += gx
@@ -101,6 +105,7 @@ def compute_forces(pos, vel, roles, top, bottom, pi, pj, off, ly, b, law, v_wall
     out[5] = fbx
     out[6] = fby
     out[7] = -v_wall * ftx
+    out[8] = umax if energy == energy else np.nan  # NaN-propagating blow-up indicator
 
 
 @njit(cache=True, inline="always")

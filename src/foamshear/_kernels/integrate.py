@@ -19,6 +19,9 @@ OSCILLATORY = 0
 STEADY = 1
 FIXED = 2
 
+#: A step whose largest pair energy exceeds this (r/σ_ij < 0.5), or is NaN, has blown up.
+BLOWUP_PAIR_ENERGY = 0.125
+
 # Gear corrector coefficients, 5 values, second-order ODE with velocity-dependent forces.
 G5_C0 = 19.0 / 90.0
 G5_C1 = 3.0 / 4.0
@@ -83,7 +86,8 @@ def advance_gear5(
 
     ``r0`` holds positions (all bubbles), ``r1..r4`` the scaled derivatives of the interior,
     ``vel`` the velocities.  ``hy > 0`` makes y periodic (no walls), ``hy = 0`` leaves it open.
-    Returns the (possibly rebuilt) pair list and its offsets.
+    Returns the (possibly rebuilt) pair list, its offsets and the number of steps done: fewer
+    than ``nsteps`` when the run blew up (the state is then that of the failed step).
     """
     half_skin2 = 0.25 * skin * skin
     h = 0.5 * dt * dt / mass
@@ -113,6 +117,8 @@ def advance_gear5(
             ref[:, :] = r0
             acc[4] += 1.0
         compute_forces(r0, vel, roles, top, bottom, pi, pj, off, ly, b, law, vb, force, obs)
+        if not obs[8] <= BLOWUP_PAIR_ENERGY:  # also true for NaN
+            return pi, pj, off, s
         for k in range(interior.shape[0]):
             i = interior[k]
             for a in range(2):
@@ -124,7 +130,7 @@ def advance_gear5(
                 r4[i, a] += G5_C4 * corr
                 vel[i, a] = r1[i, a] * inv_dt
         _account(acc, obs, dt)
-    return pi, pj, off
+    return pi, pj, off, nsteps
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -132,7 +138,10 @@ def advance_verlet(
     pos, vel, force, pos0, diam, roles, interior, top, bottom,
     pi, pj, off, ref, lx, hy, ly, skin, b, law, mass, kind, p0, p1, dt, step0, nsteps, acc, obs,
 ):  # fmt: skip
-    """Advance ``nsteps`` velocity-Verlet steps (``force`` holds the last evaluation)."""
+    """Advance ``nsteps`` velocity-Verlet steps (``force`` holds the last evaluation).
+
+    Returns as :func:`advance_gear5`.
+    """
     half_skin2 = 0.25 * skin * skin
     hdt = 0.5 * dt / mass
     for s in range(nsteps):
@@ -153,9 +162,11 @@ def advance_verlet(
             ref[:, :] = pos
             acc[4] += 1.0
         compute_forces(pos, vel, roles, top, bottom, pi, pj, off, ly, b, law, vb, force, obs)
+        if not obs[8] <= BLOWUP_PAIR_ENERGY:  # also true for NaN
+            return pi, pj, off, s
         for k in range(interior.shape[0]):
             i = interior[k]
             for a in range(2):
                 vel[i, a] += hdt * force[i, a]
         _account(acc, obs, dt)
-    return pi, pj, off
+    return pi, pj, off, nsteps

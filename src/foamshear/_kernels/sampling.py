@@ -1,4 +1,4 @@
-"""Per-bin statistics and safety checks at sample times."""
+"""Per-bin statistics at sample times."""
 
 import math
 
@@ -44,18 +44,3 @@ def bin_stats(pos, pos0, vel, bins, nbins, out):
         else:
             for q in range(4):
                 out[q, k] = np.nan
-
-
-@njit(cache=True)
-def deepest_overlap(pos, pi, pj, off):
-    """Smallest r_ij/σ_ij over the pair list (1 or more: nobody overlaps)."""
-    worst = 1e30
-    for k in range(pi.shape[0]):
-        i = pi[k]
-        j = pj[k]
-        dx = pos[i, 0] - pos[j, 0] - off[k, 0]
-        dy = pos[i, 1] - pos[j, 1] - off[k, 1]
-        q = math.sqrt(dx * dx + dy * dy) / off[k, 2]
-        if q < worst:
-            worst = q
-    return worst
