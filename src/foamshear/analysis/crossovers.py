@@ -520,6 +520,7 @@ class PhaseCrossover(_base._Compute):
         """Δ(ω) (negative values shown on a symlog axis) with the two power laws and ω_p."""
         from foamshear.plotting.analysis import plot_phase_crossover
 
+        used = self._get("used")
         return plot_phase_crossover(
             self._get("omega"),
             self._get("Delta"),
@@ -529,6 +530,6 @@ class PhaseCrossover(_base._Compute):
             n=self.n,
             m=self.m,
             kappa=self.kappa,
-            fitted=self._get("used"),
+            fitted=used,
             ax=ax,
         )

@@ -420,6 +420,7 @@ class ComplexModulus:
         """ω_d (1/τ): lowest ω at which f(y) falls below y/L_y by more than τ (numerical root).
 
         Parameters are as for `omega_nl`.  This marks the onset of liquid-like, monotonically
-        decaying profiles.
+        decaying profiles.  For an undamped solid (real k) the profile first dips below the line
+        just past the first resonance, so ω_d is the resonance ωL_y/v_s = π.
         """
         return self._first_crossing(1, tau, omega_range, points_per_decade)

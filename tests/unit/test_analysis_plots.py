@@ -1,0 +1,62 @@
+"""Every analysis object's ``plot(ax=None)`` returns labelled Axes (negative Δ stay visible)."""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+from matplotlib.axes import Axes
+
+from foamshear.analysis import (
+    FlowCurve,
+    LocalPhase,
+    Moduli,
+    PhaseCrossover,
+    ProfileShape,
+    TotalPhase,
+    VelocityProfile,
+    herschel_bulkley,
+)
+from foamshear.theory import KelvinVoigt
+
+
+@pytest.fixture(autouse=True)
+def _close_figures():
+    yield
+    plt.close("all")
+
+
+def _objects() -> list[object]:
+    kv = KelvinVoigt(G=1e-3, eta=0.5, Ly=10.0, A=0.8)
+    ds = kv.as_run(0.02, n_bins=8, cycles=3, n_phase=32)
+    omega = np.geomspace(kv.omega_p / 30, 30 * kv.omega_p, 16)
+    delta = kv.total_phase(omega)
+    delta[1] = -delta[1]  # a negative Δ
+    rates = np.geomspace(1e-5, 10, 14)
+    profiles = [VelocityProfile().compute(kv.as_run(w, n_bins=8, cycles=2, n_phase=16))
+                for w in (0.01, 0.03, 0.1, 0.3)]  # fmt: skip
+    return [
+        LocalPhase().compute(ds),
+        TotalPhase().compute(ds),
+        profiles[0],
+        ProfileShape().compute(profiles),
+        PhaseCrossover(m=1.0).compute(omega, delta),
+        FlowCurve().compute_arrays(rates, herschel_bulkley(rates, 1e-3, 0.1, 0.5)),
+        Moduli().compute(ds),
+    ]
+
+
+def test_plots_return_labelled_axes() -> None:
+    for obj in _objects():
+        ax = obj.plot()  # type: ignore[attr-defined]
+        assert isinstance(ax, Axes)
+        assert ax.get_xlabel() and ax.get_ylabel()
+        _, given = plt.subplots()
+        assert obj.plot(ax=given) is given  # type: ignore[attr-defined]
+
+
+def test_phase_crossover_plot_shows_negative_values_on_a_symlog_axis() -> None:
+    pc = _objects()[4]
+    ax = pc.plot()  # type: ignore[attr-defined]
+    assert ax.get_yscale() == "symlog"
+    assert ax.get_ylim()[0] < 0
