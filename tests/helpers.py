@@ -48,9 +48,11 @@ def separation_history(eng: _Engine, n_samples: int, every: int) -> tuple[np.nda
     """Times and centre distances of bubbles 0 and 1."""
     t = np.zeros(n_samples + 1)
     r = np.zeros(n_samples + 1)
-    r[0] = eng.pos[1, 0] - eng.pos[0, 0]
+    pos = eng.positions
+    r[0] = pos[1, 0] - pos[0, 0]
     for k in range(1, n_samples + 1):
         eng.advance(every)
         t[k] = eng.time
-        r[k] = eng.pos[1, 0] - eng.pos[0, 0]
+        pos = eng.positions
+        r[k] = pos[1, 0] - pos[0, 0]
     return t, r

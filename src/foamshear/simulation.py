@@ -96,14 +96,20 @@ class _Engine:
 
     def __post_init__(self) -> None:
         p = self.packing
-        self.diam = np.ascontiguousarray(p.diameters)
-        self.roles = np.ascontiguousarray(p.roles)
-        self.interior = np.flatnonzero(p.roles == INTERIOR).astype(np.int64)
-        self.top = np.flatnonzero(p.roles == TOP).astype(np.int64)
-        self.bottom = np.flatnonzero(p.roles == BOTTOM).astype(np.int64)
+        # memory order: interior first (contiguous), sorted in strips so that neighbours are
+        # close in memory; then the top and the bottom wall.  ``order`` maps internal to packing
+        # indices; the public accessors return the packing's order.
+        self.order = _memory_order(np.asarray(p.positions), np.asarray(p.roles))
+        self.inverse = np.empty_like(self.order)
+        self.inverse[self.order] = np.arange(len(self.order))
+        self.diam = np.ascontiguousarray(np.asarray(p.diameters)[self.order])
+        self.roles = np.ascontiguousarray(np.asarray(p.roles)[self.order])
+        self.n_int = int(np.count_nonzero(self.roles == INTERIOR))
+        self.top = np.flatnonzero(self.roles == TOP).astype(np.int64)
+        self.bottom = np.flatnonzero(self.roles == BOTTOM).astype(np.int64)
         self.lx, self.ly = p.box
         self.kind, self.p0, self.p1 = self.protocol.kernel_params()
-        self.pos0 = np.array(p.positions, dtype=np.float64)
+        self.pos0 = np.ascontiguousarray(np.asarray(p.positions, dtype=np.float64)[self.order])
         self.pos = self.pos0.copy()
         self.vel = np.zeros_like(self.pos)
         self.force = np.zeros_like(self.pos)
@@ -127,6 +133,20 @@ class _Engine:
     @property
     def time(self) -> float:
         return self.step * self.dt
+
+    @property
+    def positions(self) -> NDArray[np.float64]:
+        """Positions in the packing's order, shape (N, 2) [σ]."""
+        return self.pos[self.inverse]
+
+    @property
+    def velocities(self) -> NDArray[np.float64]:
+        """Velocities in the packing's order, shape (N, 2) [σ/τ]."""
+        return self.vel[self.inverse]
+
+    def internal(self, per_bubble: NDArray[Any]) -> NDArray[Any]:
+        """A per-bubble array of the packing's order, in the engine's memory order."""
+        return np.ascontiguousarray(np.asarray(per_bubble)[self.order])
 
     def _place_walls(self) -> None:
         xb = float(self.protocol(self.time))
@@ -152,13 +172,13 @@ class _Engine:
         if self.integrator == "gear":
             self.pi, self.pj, self.off, done = advance_gear5(
                 self.pos, self.r1, self.r2, self.r3, self.r4, self.vel, self.force, self.pos0,
-                self.diam, self.roles, self.interior, self.top, self.bottom, self.pi, self.pj,
+                self.diam, self.roles, self.n_int, self.top, self.bottom, self.pi, self.pj,
                 self.off, self.ref, self.lx, 0.0, self.ly, SKIN, self.damping, self.law, self.mass,
                 self.kind, self.p0, self.p1, self.dt, self.step, nsteps, self.acc, self.obs,
             )  # fmt: skip
         else:
             self.pi, self.pj, self.off, done = advance_verlet(
-                self.pos, self.vel, self.force, self.pos0, self.diam, self.roles, self.interior,
+                self.pos, self.vel, self.force, self.pos0, self.diam, self.roles, self.n_int,
                 self.top, self.bottom, self.pi, self.pj, self.off, self.ref, self.lx, 0.0, self.ly,
                 SKIN, self.damping, self.law, self.mass, self.kind, self.p0, self.p1, self.dt,
                 self.step, nsteps, self.acc, self.obs,
@@ -184,10 +204,10 @@ class _Engine:
         self.r1[:] = self.dt * self.vel
 
     def set_state(self, positions: NDArray[np.float64], velocities: NDArray[np.float64]) -> None:
-        """Start from given interior positions and velocities (walls follow the protocol)."""
+        """Start from interior positions and velocities (packing order; walls follow the drive)."""
         inner = self.roles == INTERIOR
-        self.pos[inner] = positions[inner]
-        self.vel[inner] = velocities[inner]
+        self.pos[inner] = self.internal(positions)[inner]
+        self.vel[inner] = self.internal(velocities)[inner]
         self._place_walls()
         self.rebuild()
         self._evaluate(self.force)
@@ -209,7 +229,7 @@ class _Engine:
             self.pos, self.vel, self.roles, self.mass, self.pi, self.pj, self.off, self.lx,
             self.ly, self.damping, self.law, self._stress,
         )  # fmt: skip
-        vint = self.vel[self.interior]
+        vint = self.vel[: self.n_int]
         return {
             "stress": self._stress.copy(),
             "energy_elastic": float(self.obs[0]),
@@ -235,6 +255,16 @@ class _Engine:
             getattr(self, k)[...] = state[k]
         self.step = int(state["step"])
         self.rebuild()
+
+
+def _memory_order(positions: NDArray[np.float64], roles: NDArray[np.int8]) -> NDArray[np.int64]:
+    """Interior bubbles first, sorted in 2σ-high strips by x, then the top and bottom walls."""
+    strip = np.floor(positions[:, 1] / 2.0)
+    parts = []
+    for role in (INTERIOR, TOP, BOTTOM):
+        idx = np.flatnonzero(roles == role)
+        parts.append(idx[np.lexsort((positions[idx, 0], strip[idx]))])
+    return np.concatenate(parts).astype(np.int64)
 
 
 def _choose_dt(
@@ -480,7 +510,7 @@ def simulate_oscillatory(
     engine = _Engine(packing, protocol, damping, law, mass, integrator, dt_used)
     engine.begin_gear()
     sampled = packing.mask(INTERIOR)
-    bin_of = bins.assign(np.asarray(packing.positions)[:, 1], sampled)
+    bin_of = engine.internal(bins.assign(np.asarray(packing.positions)[:, 1], sampled))
     count = np.bincount(bin_of[bin_of >= 0], minlength=bins.n_bins)
 
     n_samples = cycles * n_phase
@@ -503,7 +533,7 @@ def simulate_oscillatory(
     }
     if record_positions:
         buf["positions"] = np.zeros((n_samples, packing.n_total, 2))
-    buf["cycle_pos"][0] = engine.pos
+    buf["cycle_pos"][0] = engine.positions
 
     params = {
         "protocol": "oscillatory",
@@ -549,9 +579,13 @@ def simulate_oscillatory(
         engine.measure()  # blow-up check at the cycle's end
         if count_t1:
             buf["t1"][c] = count_t1_events(
-                buf["cycle_pos"][0], engine.pos, np.asarray(packing.diameters), sampled, packing.lx
+                buf["cycle_pos"][0],
+                engine.positions,
+                np.asarray(packing.diameters),
+                sampled,
+                packing.lx,
             )
-        buf["cycle_pos"][0] = engine.pos
+        buf["cycle_pos"][0] = engine.positions
         if ckpt is not None:
             payload = {"state_" + k: v for k, v in engine.state().items()}
             payload.update({"buf_" + k: v for k, v in buf.items()})
@@ -609,7 +643,7 @@ def _store_sample(
     for name in ("energy_elastic", "energy_kinetic", "wall_work", "dissipated"):
         buf[name][s] = m[name]
     if record_positions:
-        buf["positions"][s] = engine.pos
+        buf["positions"][s] = engine.positions
 
 
 def _dataset(
@@ -658,8 +692,8 @@ def _dataset(
             buf["dissipated"][:n],
             {"units": "epsilon", "meaning": "cumulative"},
         ),
-        "final_positions": (("particle", "xy"), engine.pos.copy(), {"units": "sigma"}),
-        "final_velocities": (("particle", "xy"), engine.vel.copy(), {"units": "sigma/tau"}),
+        "final_positions": (("particle", "xy"), engine.positions, {"units": "sigma"}),
+        "final_velocities": (("particle", "xy"), engine.velocities, {"units": "sigma/tau"}),
         **_static_vars(packing, bins),
     }
     if "positions" in buf:
@@ -723,10 +757,11 @@ class _Trajectory:
         frame.configuration.dimensions = 2
         frame.particles.N = self.packing.n_total
         p = np.zeros((self.packing.n_total, 3), np.float32)
-        p[:, 0] = (engine.pos[:, 0] % lx) - lx / 2
-        p[:, 1] = engine.pos[:, 1] - ly / 2
+        pos = engine.positions
+        p[:, 0] = (pos[:, 0] % lx) - lx / 2
+        p[:, 1] = pos[:, 1] - ly / 2
         frame.particles.position = p
-        frame.particles.velocity = np.column_stack([engine.vel, np.zeros(len(p))]).astype(
+        frame.particles.velocity = np.column_stack([engine.velocities, np.zeros(len(p))]).astype(
             np.float32
         )
         frame.particles.types = ["bottom", "interior", "top"]
@@ -806,7 +841,7 @@ def simulate_steady(
     engine = _Engine(packing, protocol, damping, law, mass, integrator, dt_used)
     engine.begin_gear()
     sampled = packing.mask(INTERIOR)
-    bin_of = bins.assign(np.asarray(packing.positions)[:, 1], sampled)
+    bin_of = engine.internal(bins.assign(np.asarray(packing.positions)[:, 1], sampled))
     count = np.bincount(bin_of[bin_of >= 0], minlength=bins.n_bins)
     buf: dict[str, NDArray[Any]] = {
         "ux": np.zeros((n_samples, bins.n_bins)),

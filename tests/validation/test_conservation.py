@@ -25,7 +25,6 @@ def test_momentum_conserved_in_periodic_box(integrator, law):
     vel -= vel.mean(axis=0)
     vel[:, 0] += 0.01  # a net momentum to keep
     roles = np.ones(n, np.int8)
-    interior = np.arange(n)
     empty = np.zeros(0, np.int64)
     diam = np.array(pk.diameters)
     skin, dt, b = 0.4, 0.01, 2.0
@@ -38,13 +37,13 @@ def test_momentum_conserved_in_periodic_box(integrator, law):
     acc = np.zeros(5)
     ref_pos = pos.copy()
     if integrator == "verlet":
-        advance_verlet(pos, vel, force, pos.copy(), diam, roles, interior, empty, empty, pi, pj,
+        advance_verlet(pos, vel, force, pos.copy(), diam, roles, n, empty, empty, pi, pj,
                        off, ref_pos, lx, hy, ly, skin, b, code, 1.0, FIXED, 0.0, 0.0, dt, 0, 2000,
                        acc, obs)  # fmt: skip
     else:
         r1, r2 = dt * vel, 0.5 * dt * dt * force
         r3, r4 = np.zeros_like(pos), np.zeros_like(pos)
-        advance_gear5(pos, r1, r2, r3, r4, vel, force, pos.copy(), diam, roles, interior, empty,
+        advance_gear5(pos, r1, r2, r3, r4, vel, force, pos.copy(), diam, roles, n, empty,
                       empty, pi, pj, off, ref_pos, lx, hy, ly, skin, b, code, 1.0, FIXED, 0.0, 0.0,
                       dt, 0, 2000, acc, obs)  # fmt: skip
     assert acc[4] >= 0

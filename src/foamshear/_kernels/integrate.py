@@ -79,13 +79,15 @@ def _account(acc, obs, dt):
 
 @njit(cache=True, fastmath=FASTMATH)
 def advance_gear5(
-    r0, r1, r2, r3, r4, vel, force, pos0, diam, roles, interior, top, bottom,
+    r0, r1, r2, r3, r4, vel, force, pos0, diam, roles, n_int, top, bottom,
     pi, pj, off, ref, lx, hy, ly, skin, b, law, mass, kind, p0, p1, dt, step0, nsteps, acc, obs,
 ):  # fmt: skip
     """Advance ``nsteps`` Gear-5 steps from step index ``step0`` (t = step·dt).
 
     ``r0`` holds positions (all bubbles), ``r1..r4`` the scaled derivatives of the interior,
-    ``vel`` the velocities.  ``hy > 0`` makes y periodic (no walls), ``hy = 0`` leaves it open.
+    ``vel`` the velocities.  The interior bubbles are the first ``n_int`` (contiguous, so that
+    the predictor and corrector vectorise).  ``hy > 0`` makes y periodic (no walls), ``hy = 0``
+    leaves it open.
     Returns the (possibly rebuilt) pair list, its offsets and the number of steps done: fewer
     than ``nsteps`` when the run blew up (the state is then that of the failed step).
     """
@@ -95,8 +97,7 @@ def advance_gear5(
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
         moved2 = 0.0
-        for k in range(interior.shape[0]):
-            i = interior[k]
+        for i in range(n_int):
             for a in range(2):
                 x1 = r1[i, a]
                 x2 = r2[i, a]
@@ -119,8 +120,7 @@ def advance_gear5(
         compute_forces(r0, vel, roles, top, bottom, pi, pj, off, ly, b, law, vb, force, obs)
         if not obs[8] <= BLOWUP_PAIR_ENERGY:  # also true for NaN
             return pi, pj, off, s
-        for k in range(interior.shape[0]):
-            i = interior[k]
+        for i in range(n_int):
             for a in range(2):
                 corr = h * force[i, a] - r2[i, a]
                 r0[i, a] += G5_C0 * corr
@@ -135,7 +135,7 @@ def advance_gear5(
 
 @njit(cache=True, fastmath=FASTMATH)
 def advance_verlet(
-    pos, vel, force, pos0, diam, roles, interior, top, bottom,
+    pos, vel, force, pos0, diam, roles, n_int, top, bottom,
     pi, pj, off, ref, lx, hy, ly, skin, b, law, mass, kind, p0, p1, dt, step0, nsteps, acc, obs,
 ):  # fmt: skip
     """Advance ``nsteps`` velocity-Verlet steps (``force`` holds the last evaluation).
@@ -147,8 +147,7 @@ def advance_verlet(
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
         moved2 = 0.0
-        for k in range(interior.shape[0]):
-            i = interior[k]
+        for i in range(n_int):
             for a in range(2):
                 vel[i, a] += hdt * force[i, a]
                 pos[i, a] += dt * vel[i, a]
@@ -164,8 +163,7 @@ def advance_verlet(
         compute_forces(pos, vel, roles, top, bottom, pi, pj, off, ly, b, law, vb, force, obs)
         if not obs[8] <= BLOWUP_PAIR_ENERGY:  # also true for NaN
             return pi, pj, off, s
-        for k in range(interior.shape[0]):
-            i = interior[k]
+        for i in range(n_int):
             for a in range(2):
                 vel[i, a] += hdt * force[i, a]
         _account(acc, obs, dt)
