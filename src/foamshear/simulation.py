@@ -31,6 +31,7 @@ from foamshear import __version__
 from foamshear._kernels.forces import compute_forces, pair_stress
 from foamshear._kernels.integrate import (
     BLOWUP_PAIR_ENERGY,
+    BLOWUP_RATIO,
     advance_gear5,
     advance_verlet,
     place_walls,
@@ -195,8 +196,9 @@ class _Engine:
             )
         ratio = 1.0 - np.sqrt(2.0 * worst)
         raise SimulationError(
-            f"the run blew up at t={self.time:.6g}: overlap r/sigma_ij={ratio:.3f} < 0.5 "
-            "(runaway, or a drive too fast for soft bubbles); reduce dt or the drive"
+            f"the run blew up at t={self.time:.6g}: overlap r/sigma_ij={ratio:.3f} < "
+            f"{BLOWUP_RATIO} (runaway, or a drive too fast for soft bubbles); "
+            "reduce dt or the drive"
         )
 
     def begin_gear(self) -> None:

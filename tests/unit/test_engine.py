@@ -137,7 +137,7 @@ def test_unreadable_packing_file(tmp_path):
 
 
 def test_runaway_overlap_stops_with_clear_error():
-    pos = np.array([[5.0, 5.0], [5.3, 5.0], [2.0, -3.0], [2.0, 13.0]])
+    pos = np.array([[5.0, 5.0], [5.05, 5.0], [2.0, -3.0], [2.0, 13.0]])
     packing = Packing(pos, np.ones(4), np.array([1, 1, 0, 2], np.int8), (20.0, 10.0))
     with pytest.raises(SimulationError, match="blew up"):
         simulate_oscillatory(packing, omega=0.5, cycles=1, transient_cycles=0, dt=0.01)

@@ -19,8 +19,10 @@ OSCILLATORY = 0
 STEADY = 1
 FIXED = 2
 
-#: A step whose largest pair energy exceeds this (r/σ_ij < 0.5), or is NaN, has blown up.
-BLOWUP_PAIR_ENERGY = 0.125
+#: A step whose largest pair energy exceeds this (r/σ_ij < 0.1: centres nearly on top of each
+#: other, where the contact direction is lost), or is NaN, has blown up.
+BLOWUP_RATIO = 0.1
+BLOWUP_PAIR_ENERGY = 0.5 * (1.0 - BLOWUP_RATIO) ** 2
 
 # Gear corrector coefficients, 5 values, second-order ODE with velocity-dependent forces.
 G5_C0 = 19.0 / 90.0
