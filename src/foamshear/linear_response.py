@@ -356,11 +356,17 @@ class LinearSystem:
         out = amplitude * (-self.k_top + 1j * omega * (self.drive - self.b_top))
         return np.asarray(out, dtype=np.complex128)
 
-    def solve(self, omega: float, amplitude: float) -> NDArray[np.complex128]:
-        """U of the solved degrees of freedom at one ω (one sparse LU factorisation)."""
-        lu = spla.splu(self.matrix(omega), permc_spec="MMD_AT_PLUS_A")
-        u: NDArray[np.complex128] = lu.solve(self.rhs(omega, amplitude))
-        return u
+    def solve(self, omega: float, amplitude: float) -> tuple[NDArray[np.complex128], float]:
+        """U of the solved degrees of freedom at one ω, and the relative residual ‖ZU − f‖/‖f‖.
+
+        One sparse LU factorisation (SuperLU, COLAMD ordering, partial pivoting) per ω.
+        """
+        z = self.matrix(omega)
+        f = self.rhs(omega, amplitude)
+        u = np.asarray(spla.splu(z).solve(f), dtype=np.complex128)
+        norm = float(np.linalg.norm(f))
+        residual = float(np.linalg.norm(z @ u - f)) / norm if norm > 0 else 0.0
+        return u, residual
 
     def wall_force_x(self, omega: float, amplitude: float, u: NDArray[np.complex128]) -> complex:
         """F̂_top,x: complex amplitude of the x-force the interior exerts on the top wall [ε/σ]."""
@@ -728,9 +734,10 @@ def linear_response(
     n_w = w.size
     ux = np.full((n_w, bins.n_bins), np.nan + 0j)
     f_top = np.zeros(n_w, complex)
+    residual = np.zeros(n_w)
     u_all = np.zeros((n_w, n, 2), complex) if particles else None
     for k, wk in enumerate(w):
-        u = system.solve(float(wk), A)
+        u, residual[k] = system.solve(float(wk), A)
         ux[k, filled] = (average @ u)[filled]
         f_top[k] = system.wall_force_x(float(wk), A, u)
         if u_all is not None:
@@ -764,6 +771,7 @@ def linear_response(
         "stress_im": ("omega", stress.imag, {"units": "epsilon/sigma^2"}),
         "G_storage": ("omega", gstar.real, {"units": "epsilon/sigma^2"}),
         "G_loss": ("omega", gstar.imag, {"units": "epsilon/sigma^2"}),
+        "residual": ("omega", residual, {"meaning": "|Z U - f| / |f| of the sparse solve"}),
         "count": ("bin", count),
         "y_lo": ("bin", bins.edges[:-1], {"units": "sigma"}),
         "y_hi": ("bin", bins.edges[1:], {"units": "sigma"}),
