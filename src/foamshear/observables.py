@@ -52,9 +52,9 @@ class Bins:
     def assign(self, y: NDArray[np.float64], sampled: NDArray[np.bool_]) -> NDArray[np.int32]:
         """Bin index of each bubble (−1 if not ``sampled``); y outside [0, L_y] is clipped."""
         k = np.searchsorted(self.edges, y, side="right") - 1
-        k = np.clip(k, 0, self.n_bins - 1).astype(np.int32)
-        k[~sampled] = -1
-        return k
+        out: NDArray[np.int32] = np.clip(k, 0, self.n_bins - 1).astype(np.int32)
+        out[~sampled] = -1
+        return out
 
 
 def make_bins(ly: float, bin_height: float = 4.0) -> Bins:

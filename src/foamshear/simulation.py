@@ -405,7 +405,7 @@ def _params_hash(params: dict[str, Any]) -> str:
 # ------------------------------------------------------------------------------------------------
 def _save_checkpoint(path: Path, payload: dict[str, NDArray[Any]]) -> None:
     tmp = path.with_name(path.name + ".tmp.npz")
-    np.savez(tmp, **payload)
+    np.savez(tmp, **payload)  # type: ignore[arg-type]
     os.replace(tmp, path)
 
 
@@ -569,9 +569,9 @@ def simulate_oscillatory(
     total_steps = n_cycles_total * steps_per_period
     for c in range(start_cycle, n_cycles_total):
         engine.rebuild()  # deterministic list at every cycle boundary (restart bit-identity)
-        for k in range(n_phase):
+        for phase in range(n_phase):
             if c >= transient_cycles:
-                s = (c - transient_cycles) * n_phase + k
+                s = (c - transient_cycles) * n_phase + phase
                 m = engine.measure()
                 _store_sample(buf, s, engine, m, bin_of, bins.n_bins, record_positions)
                 traj.maybe_write(s + transient_cycles * n_phase, engine)
@@ -597,7 +597,9 @@ def simulate_oscillatory(
     wall_time = _time.perf_counter() - wall_start
     traj.close()
 
-    times = (transient_cycles * n_phase + np.arange(n_samples)) * steps_per_sample * dt_used
+    times = np.asarray(
+        (transient_cycles * n_phase + np.arange(n_samples)) * steps_per_sample * dt_used, np.float64
+    )
     cyc = np.arange(transient_cycles, n_cycles_total)
     peak = np.arange(0, n_samples, n_phase)
     ds = _dataset(buf, times, bins, count, packing, engine)
