@@ -105,7 +105,7 @@ def synthetic_videos(
     n_total: int = 160,
     phi: float = 0.86,
     damping: float = 2.0,
-    cycles: int = 2,
+    cycles: int = 3,
     seed: int = 1,
     seconds_per_tau: float | None = None,
     fps: float = 60.0,
@@ -152,6 +152,7 @@ def make_experiment_figures(
     videos: Sequence[str | Path] | None = None,
     flow_curve: pd.DataFrame | str | Path | None = None,
     omegas: Sequence[float] = DEFAULT_OMEGAS,
+    cycles: int = 3,
     seconds_per_tau: float | None = None,
     n_bins: int = 20,
     tau: float = 0.05,
@@ -173,6 +174,8 @@ def make_experiment_figures(
         :func:`synthetic_flow_curve`.
     omegas : sequence of float
         Simulation frequencies of the synthetic videos (1/τ).
+    cycles : int
+        Measured cycles of each synthetic run (one transient cycle before them).
     seconds_per_tau : float, optional
         Time scale of the synthetic videos.
     n_bins : int
@@ -200,7 +203,9 @@ def make_experiment_figures(
     out = Path(out_dir)
     synthetic = videos is None
     paths_in = (
-        synthetic_videos(out / "videos", omegas=omegas, seconds_per_tau=seconds_per_tau)
+        synthetic_videos(
+            out / "videos", omegas=omegas, cycles=cycles, seconds_per_tau=seconds_per_tau
+        )
         if videos is None
         else [Path(v) for v in videos]
     )

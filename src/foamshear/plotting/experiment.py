@@ -72,11 +72,22 @@ def plot_raft_flow_curve(
 
 
 def plot_raft_profiles(
-    profiles: Sequence[VelocityProfile], ax: Axes | None = None, errorbars: bool = True
+    profiles: Sequence[VelocityProfile],
+    ax: Axes | None = None,
+    errorbars: bool = True,
+    max_profiles: int = 6,
 ) -> Axes:
-    """Fig. 9: normalised v_x(y)/v_x(L_y) against y/L_y, one marker per ω (s⁻¹)."""
+    """Fig. 9: normalised v_x(y)/v_x(L_y) against y/L_y, one marker per ω (s⁻¹).
+
+    At most ``max_profiles`` profiles are drawn, evenly spread over the sorted frequencies (the
+    lowest and the highest always among them).
+    """
     ax = _axes(ax)
-    for k, p in enumerate(sorted(profiles, key=lambda q: q.omega)):
+    ordered = sorted(profiles, key=lambda q: q.omega)
+    if len(ordered) > max_profiles:
+        keep = np.unique(np.round(np.linspace(0, len(ordered) - 1, max_profiles)).astype(int))
+        ordered = [ordered[i] for i in keep]
+    for k, p in enumerate(ordered):
         plot_velocity_profile(
             p.y_over_Ly,
             p.profile,
@@ -86,6 +97,7 @@ def plot_raft_profiles(
             marker=MARKERS[k % len(MARKERS)],
             line=True,
         )
+    ax.legend(loc="upper left", fontsize=6)
     return ax
 
 
