@@ -135,53 +135,13 @@ def test_bad_input_gives_one_line(tmp_path, run_dir, video):
     assert "missing --fps" in _error_line(r)
     bad = tmp_path / "bad.tif"
     bad.write_bytes(b"garbage")
+    flags = ["--fps", "60", "--mm-per-px", "0.25", "--omega", "5", "--amplitude", "2"]
+    flags += ["--wall-bottom", "200", "--wall-top", "40"]
     r = runner.invoke(
-        app,
-        [
-            "experiment",
-            "analyze",
-            str(bad),
-            "--fps",
-            "60",
-            "--mm-per-px",
-            "0.25",
-            "--omega",
-            "5",
-            "--amplitude",
-            "2",
-            "--wall-bottom",
-            "200",
-            "--wall-top",
-            "40",
-            "--phase0",
-            "0",
-            "-o",
-            str(tmp_path / "y"),
-        ],
+        app, ["experiment", "analyze", str(bad), *flags, "--phase0", "0", "-o", str(tmp_path / "y")]
     )
     assert "cannot read" in _error_line(r)
-    r = runner.invoke(
-        app,
-        [
-            "experiment",
-            "analyze",
-            str(video),
-            "--fps",
-            "60",
-            "--mm-per-px",
-            "0.25",
-            "--omega",
-            "5",
-            "--amplitude",
-            "2",
-            "--wall-bottom",
-            "200",
-            "--wall-top",
-            "40",
-            "-o",
-            str(tmp_path / "z"),
-        ],
-    )
+    r = runner.invoke(app, ["experiment", "analyze", str(video), *flags, "-o", str(tmp_path / "z")])
     assert "missing drive reference" in _error_line(r)
     assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
     assert not (tmp_path / "z").exists() and not (tmp_path / "v.tif").exists()

@@ -205,7 +205,8 @@ def analyze(
             s = result.summary()
             typer.echo(
                 f"{source}: ω = {s['omega']:.4g} s⁻¹, Δ = {s['total_phase']:.3f} ± "
-                f"{s['total_phase_err']:.3f} rad, {s['n_tracks']} tracks → {output / source.stem}"
+                f"{s['total_phase_fit_err']:.3f} rad (fit error), {s['n_tracks']} tracks → "
+                f"{output / source.stem}"
             )
         if len(results) >= 2:
             series = analyze_series([r for _, r in results])

@@ -6,6 +6,7 @@ Run schema, in mm and s, so that the shared analysis objects apply to it unchang
     frames ─locate─▶ bubbles ─link─▶ tracks ─bin─▶ Dataset (time, y, vx, vx_peak, …) ─▶ analysis
 """
 
+from foamshear.experiment.calibration import CalibrationResult, ExperimentalRatios, calibrate
 from foamshear.experiment.io import FrameStack, read_frames, read_tracks, write_frames, write_tracks
 from foamshear.experiment.pipeline import (
     RaftAnalysis,
@@ -16,6 +17,7 @@ from foamshear.experiment.pipeline import (
 )
 from foamshear.experiment.profiles import Acquisition, Drive, build_dataset
 from foamshear.experiment.segment import Segmentation, locate_bubbles, locate_frames
+from foamshear.experiment.series import RaftSeries, analyze_series, flow_curve_from_table
 from foamshear.experiment.synth import (
     RenderedVideo,
     RenderSettings,
@@ -29,19 +31,25 @@ from foamshear.experiment.units import PixelFrame, UnitSystem, omega_exp_from_si
 
 __all__ = [
     "Acquisition",
+    "CalibrationResult",
     "Drive",
+    "ExperimentalRatios",
     "FrameStack",
     "PixelFrame",
     "RaftAnalysis",
+    "RaftSeries",
     "RenderSettings",
     "RenderedVideo",
     "Segmentation",
     "Trajectory",
     "UnitSystem",
     "acquisition_from_meta",
+    "analyze_series",
     "analyze_tracks",
     "analyze_video",
     "build_dataset",
+    "calibrate",
+    "flow_curve_from_table",
     "kinematic_trajectory",
     "link_tracks",
     "locate_bubbles",

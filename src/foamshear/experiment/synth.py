@@ -267,7 +267,9 @@ def _random_packing(
     """Random bidisperse disks in the cell [0, L_x) × [−L_y/8, 9L_y/8), relaxed to small overlaps.
 
     Harmonic soft disks, periodic in both directions, relaxed by damped gradient descent until the
-    largest overlap is below 2 % of the pair's mean diameter (or 2000 steps).
+    largest overlap is below 2 % of the pair's mean diameter (or 2000 steps).  Only a backdrop for
+    prescribed kinematics: it allows the raft's 4:1 number ratio, which ``make_packing`` (50:50,
+    relaxed to a true energy minimum) does not; render engine runs for the bubble model itself.
     """
     rng = np.random.default_rng(seed)
     height = 1.25 * Ly

@@ -20,8 +20,6 @@ from numpy.typing import ArrayLike
 from foamshear.plotting.analysis import (
     MARKERS,
     new_figure,
-    plot_flow_curve,
-    plot_phase_crossover,
     plot_total_phase,
     plot_velocity_profile,
 )
@@ -54,18 +52,7 @@ def plot_raft_flow_curve(
     flow: FlowCurve, ax: Axes | None = None, stress_unit: str = "mN/m"
 ) -> Axes:
     """Fig. 8: the raft's Σ_xy(γ̇) with the high-rate power law and γ̇_c (s⁻¹)."""
-    ax = plot_flow_curve(
-        flow.shear_rate,
-        flow.stress,
-        flow.stress_err,
-        usable=flow.usable,
-        power_law=(flow.power_law_K, flow.power_law_alpha),
-        n_high=flow.n_high,
-        deviation=flow.deviation,
-        gamma_dot_c=flow.gamma_dot_c,
-        herschel_bulkley=(flow.hb_yield_stress, flow.hb_K, flow.hb_n),
-        ax=_axes(ax),
-    )
+    ax = flow.plot(ax=_axes(ax))
     ax.set_xlabel(r"$\dot\gamma$ (s$^{-1}$)")
     ax.set_ylabel(rf"$\Sigma_{{xy}}$ ({stress_unit})")
     return ax
@@ -107,17 +94,7 @@ def plot_raft_phase_shift(series: RaftSeries, ax: Axes | None = None) -> Axes:
     t = series.table
     c = series.crossover
     if c is not None:
-        ax = plot_phase_crossover(
-            t["omega"],
-            t["total_phase"],
-            t["total_phase_err"],
-            omega_p=c.omega_p,
-            Delta_p=c.Delta_p,
-            n=c.n,
-            m=c.m,
-            kappa=c.kappa,
-            ax=_axes(ax),
-        )
+        ax = c.plot(ax=_axes(ax))
     else:
         ax = plot_total_phase(t["omega"], t["total_phase"], t["total_phase_fit_err"], ax=_axes(ax))
         ax.set_title(f"no ω_p: {series.crossover_note}", fontsize=7)
