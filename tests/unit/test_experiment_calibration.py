@@ -23,7 +23,7 @@ def _sweep() -> pd.DataFrame:
             rows.append(
                 {
                     "phi": phi,
-                    "b_star": b,
+                    "damping": b,
                     "omega_d_over_omega_c": rd + off,
                     "omega_d_over_omega_c_err": 0.5,
                     "omega_p_over_omega_c": rp + off / 2,
@@ -46,8 +46,8 @@ def test_paper_ratios():
 def test_region_is_found():
     result = calibrate(_sweep())
     region = result.region
-    assert sorted(zip(region["phi"], region["b_star"], strict=True)) == [(0.86, 2.0), (0.86, 3.0)]
-    assert result.ranges() == {"phi": (0.86, 0.86), "b_star": (2.0, 3.0)}
+    assert sorted(zip(region["phi"], region["damping"], strict=True)) == [(0.86, 2.0), (0.86, 3.0)]
+    assert result.ranges() == {"phi": (0.86, 0.86), "damping": (2.0, 3.0)}
     assert result.best["phi"] == 0.86
     row = result.table.iloc[0]
     rd, ed = result.experiment.ratio("d")
@@ -63,7 +63,7 @@ def test_nan_never_agrees_and_inputs():
     assert len(result.region) == 1
     renamed = _sweep().rename(columns={"omega_d_over_omega_c": "wd"})
     assert len(calibrate(renamed, rename={"wd": "omega_d_over_omega_c"}).region) == 2
-    ds = _sweep().set_index(["phi", "b_star"]).to_xarray()
+    ds = _sweep().set_index(["phi", "damping"]).to_xarray()
     assert len(calibrate(ds).region) == 2
     assert len(calibrate(_sweep(), n_sigma=1000.0).region) == 16
 
@@ -71,7 +71,7 @@ def test_nan_never_agrees_and_inputs():
 @pytest.mark.parametrize(
     ("call", "match"),
     [
-        (lambda: calibrate(_sweep().drop(columns="b_star")), "lacks column"),
+        (lambda: calibrate(_sweep().drop(columns="damping")), "lacks column"),
         (lambda: calibrate(_sweep(), n_sigma=0.0), "n_sigma"),
         (lambda: ExperimentalRatios(omega_d=-1.0), "omega_d"),
         (lambda: calibrate(_sweep().assign(omega_p_over_omega_c_err=-1.0)), "negative"),

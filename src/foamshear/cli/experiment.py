@@ -246,7 +246,9 @@ def figures(
 
 @app.command()
 def calibrate(
-    sweep: Annotated[Path, typer.Argument(help="CSV of the sweep (phi, b_star, ratios, errors).")],
+    sweep: Annotated[
+        Path, typer.Argument(help="CSV of the sweep (phi, damping = b*, ratios, errors).")
+    ],
     output: Annotated[Path, typer.Option("-o", "--output", help="Output directory.")],
     omega_d: Annotated[float, typer.Option(help="Raft ω_d, s⁻¹.")] = 4.0,
     omega_d_err: Annotated[float, typer.Option(help="Its error, s⁻¹.")] = 0.5,
@@ -289,5 +291,5 @@ def calibrate(
     ranges = result.ranges()
     typer.echo(
         f"{int(result.table['agree'].sum())} of {len(result.table)} state points agree; "
-        f"φ in {ranges['phi']}, b* in {ranges['b_star']} → {output}"
+        f"φ in {ranges['phi']}, b* in {ranges['damping']} → {output}"
     )

@@ -32,10 +32,11 @@ if TYPE_CHECKING:
 
 __all__ = ["SWEEP_COLUMNS", "CalibrationResult", "ExperimentalRatios", "calibrate"]
 
-#: Columns a sweep table must have (rename others with ``calibrate(..., rename=...)``).
+#: Columns a sweep table must have (rename others with ``calibrate(..., rename=...)``); b* is
+#: called ``damping``, as in the Run attributes and the sweep store.
 SWEEP_COLUMNS = (
     "phi",
-    "b_star",
+    "damping",
     "omega_d_over_omega_c",
     "omega_d_over_omega_c_err",
     "omega_p_over_omega_c",
@@ -116,13 +117,13 @@ class CalibrationResult:
         return self.table.loc[self.table["chi2"].idxmin()]
 
     def ranges(self) -> dict[str, tuple[float, float] | None]:
-        """(min, max) of φ and b* over the agreeing points (None if none agrees)."""
+        """(min, max) of φ and b* (``damping``) over the agreeing points (None if none agrees)."""
         region = self.region
         if region.empty:
-            return {"phi": None, "b_star": None}
+            return {"phi": None, "damping": None}
         return {
             "phi": (float(region["phi"].min()), float(region["phi"].max())),
-            "b_star": (float(region["b_star"].min()), float(region["b_star"].max())),
+            "damping": (float(region["damping"].min()), float(region["damping"].max())),
         }
 
     def to_dict(self) -> dict[str, Any]:
@@ -139,7 +140,7 @@ class CalibrationResult:
             "ranges": self.ranges(),
             "best": {
                 "phi": float(best["phi"]),
-                "b_star": float(best["b_star"]),
+                "damping": float(best["damping"]),
                 "chi2": float(best["chi2"]),
             },
         }

@@ -149,7 +149,7 @@ def plot_calibration(result: CalibrationResult) -> Figure:
     agree = table["agree"].to_numpy(bool)
     sc = ax.scatter(
         table["phi"],
-        table["b_star"],
+        table["damping"],
         c=np.where(np.isfinite(chi), chi, np.nan),
         cmap="viridis_r",
         s=22,
@@ -158,7 +158,7 @@ def plot_calibration(result: CalibrationResult) -> Figure:
     )
     ax.scatter(
         table["phi"][agree],
-        table["b_star"][agree],
+        table["damping"][agree],
         s=70,
         facecolors="none",
         edgecolors="C3",
@@ -174,7 +174,7 @@ def plot_calibration(result: CalibrationResult) -> Figure:
         r_exp, e_exp = result.experiment.ratio(which)
         ax.axhspan(r_exp - e_exp, r_exp + e_exp, color="C7", alpha=0.25, lw=0, label="raft")
         ax.axhline(r_exp, color="C7", lw=0.8)
-        for k, (b, group) in enumerate(table.groupby("b_star")):
+        for k, (b, group) in enumerate(table.groupby("damping")):
             g = group.sort_values("phi")
             ax.errorbar(
                 g["phi"],
