@@ -625,9 +625,27 @@ class LinearResponse:
         """`PhaseCrossover` (ω_p, n) fitted to Δ(ω) (points with Δ ≤ 0 are left out by it)."""
         return PhaseCrossover(m=m, form=form).compute(self.omega, self.Delta)  # type: ignore[arg-type]
 
-    def profile_shape(self, tau: float = 0.05) -> ProfileShape:
-        """`ProfileShape` (ω_nl, ω_d) from the profiles at all ω."""
-        return ProfileShape(tau=tau).compute_arrays(self.omega, self.y / self.Ly, self.profile)
+    def profile_shape(self, tau: float = 0.05, reference: str = "linear") -> ProfileShape:
+        """`ProfileShape` (ω_nl, ω_d) from the profiles at all ω.
+
+        Parameters
+        ----------
+        tau : float
+            Tolerance on the normalised profile.
+        reference : {"linear", "lowest"}
+            "linear": deviations from y/L_y (SPEC §3).  "lowest": deviations from the profile at
+            the lowest sampled ω, i.e. the dynamic change of a profile whose quasi-static shape
+            is already non-affine (a disordered packing's static displacement field is not
+            linear in y); the profiles handed to `ProfileShape` are then
+            f(y, ω) − f(y, ω_min) + y/L_y.
+        """
+        if reference not in ("linear", "lowest"):
+            raise ValueError(f"reference must be 'linear' or 'lowest', got {reference!r}")
+        s = self.y / self.Ly
+        prof = self.profile
+        if reference == "lowest":
+            prof = prof - prof[int(np.argmin(self.omega))][None, :] + s[None, :]
+        return ProfileShape(tau=tau).compute_arrays(self.omega, s, prof)
 
     # -- I/O -------------------------------------------------------------------------------------
     def save(self, path: str | os.PathLike[str]) -> Path:

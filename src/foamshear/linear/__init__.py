@@ -1,0 +1,36 @@
+"""Studies built on the linear response (`foamshear.linear_response`).
+
+===========================  ===================================================================
+`compare_time_domain`        engine runs at several A and ω against the linear response
+`agreement_table`            the comparison condensed per amplitude (A = 0.01, 0.1, 0.8 σ, ...)
+`amplitude_sweep`            fixed ω: onset of contact changes, T1 events, harmonics, phase drift
+`fit_continuum`              a G*(ω) continuum (KV, Maxwell, fractional KV, power law) fitted to
+                             the packing's apparent modulus, with its ω_p and ω_d
+`theory_comparison`          measured ω_p, ω_d against the fitted continua, per (φ, b*)
+`linear_response_summary`    one call for the report: response, crossovers and fits in a Dataset
+===========================  ===================================================================
+"""
+
+from foamshear.linear.amplitude import AmplitudeSweep, amplitude_sweep
+from foamshear.linear.comparison import agreement_table, compare_time_domain
+from foamshear.linear.continuum import (
+    MODELS,
+    ContinuumFit,
+    fit_continuum,
+    theory_comparison,
+    wall_modulus,
+)
+from foamshear.linear.summary import linear_response_summary
+
+__all__ = [
+    "MODELS",
+    "AmplitudeSweep",
+    "ContinuumFit",
+    "agreement_table",
+    "amplitude_sweep",
+    "compare_time_domain",
+    "fit_continuum",
+    "linear_response_summary",
+    "theory_comparison",
+    "wall_modulus",
+]
