@@ -63,6 +63,18 @@ def place_walls(pos, vel, pos0, top, bottom, xb, vb):
 
 
 @njit(cache=True, inline="always")
+def _pascal(x0, x1, x2, x3, x4):
+    """Gear predictor: Taylor step of the scaled derivatives (Pascal triangle)."""
+    return (
+        x0 + x1 + x2 + x3 + x4,
+        x1 + 2.0 * x2 + 3.0 * x3 + 4.0 * x4,
+        x2 + 3.0 * x3 + 6.0 * x4,
+        x3 + 4.0 * x4,
+        x4,
+    )
+
+
+@njit(cache=True, inline="always")
 def _moved2(pos, ref, i):
     """Squared displacement of bubble i since the Verlet list was built."""
     dx = pos[i, 0] - ref[i, 0]
@@ -96,21 +108,21 @@ def advance_gear5(
     half_skin2 = 0.25 * skin * skin
     h = 0.5 * dt * dt / mass
     inv_dt = 1.0 / dt
+    # predict the first step; afterwards the corrector of step s and the predictor of step s + 1
+    # share one pass over the history arrays (half the memory traffic); the last step of the
+    # call is only corrected, so the state between calls is always the corrected one
+    moved2 = 0.0
+    for i in range(n_int):
+        for a in range(2):
+            x0, x1, x2, x3, x4 = _pascal(r0[i, a], r1[i, a], r2[i, a], r3[i, a], r4[i, a])
+            r0[i, a] = x0
+            r1[i, a] = x1
+            r2[i, a] = x2
+            r3[i, a] = x3
+            vel[i, a] = x1 * inv_dt
+        moved2 = max(moved2, _moved2(r0, ref, i))
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
-        moved2 = 0.0
-        for i in range(n_int):
-            for a in range(2):
-                x1 = r1[i, a]
-                x2 = r2[i, a]
-                x3 = r3[i, a]
-                x4 = r4[i, a]
-                r0[i, a] += x1 + x2 + x3 + x4
-                r1[i, a] = x1 + 2.0 * x2 + 3.0 * x3 + 4.0 * x4
-                r2[i, a] = x2 + 3.0 * x3 + 6.0 * x4
-                r3[i, a] = x3 + 4.0 * x4
-                vel[i, a] = r1[i, a] * inv_dt
-            moved2 = max(moved2, _moved2(r0, ref, i))
         xb, vb = drive(kind, p0, p1, t)
         place_walls(r0, vel, pos0, top, bottom, xb, vb)
         if top.shape[0] > 0:
@@ -122,16 +134,34 @@ def advance_gear5(
         compute_forces(r0, vel, roles, top, bottom, pi, pj, off, ly, b, law, vb, force, obs)
         if not obs[8] <= BLOWUP_PAIR_ENERGY:  # also true for NaN
             return pi, pj, off, s
-        for i in range(n_int):
-            for a in range(2):
-                corr = h * force[i, a] - r2[i, a]
-                r0[i, a] += G5_C0 * corr
-                r1[i, a] += G5_C1 * corr
-                r2[i, a] += corr
-                r3[i, a] += G5_C3 * corr
-                r4[i, a] += G5_C4 * corr
-                vel[i, a] = r1[i, a] * inv_dt
         _account(acc, obs, dt)
+        moved2 = 0.0
+        if s == nsteps - 1:
+            for i in range(n_int):
+                for a in range(2):
+                    corr = h * force[i, a] - r2[i, a]
+                    r0[i, a] += G5_C0 * corr
+                    r1[i, a] += G5_C1 * corr
+                    r2[i, a] += corr
+                    r3[i, a] += G5_C3 * corr
+                    r4[i, a] += G5_C4 * corr
+                    vel[i, a] = r1[i, a] * inv_dt
+        else:
+            for i in range(n_int):
+                for a in range(2):
+                    corr = h * force[i, a] - r2[i, a]
+                    y4 = r4[i, a] + G5_C4 * corr
+                    x0, x1, x2, x3, x4 = _pascal(
+                        r0[i, a] + G5_C0 * corr, r1[i, a] + G5_C1 * corr, r2[i, a] + corr,
+                        r3[i, a] + G5_C3 * corr, y4,
+                    )  # fmt: skip
+                    r0[i, a] = x0
+                    r1[i, a] = x1
+                    r2[i, a] = x2
+                    r3[i, a] = x3
+                    r4[i, a] = x4
+                    vel[i, a] = x1 * inv_dt
+                moved2 = max(moved2, _moved2(r0, ref, i))
     return pi, pj, off, nsteps
 
 
