@@ -50,7 +50,14 @@ from foamshear.theory import (
     PowerLaw,
 )
 
-__all__ = ["MODELS", "ContinuumFit", "fit_continuum", "theory_comparison", "wall_modulus"]
+__all__ = [
+    "MODELS",
+    "ContinuumFit",
+    "fit_continuum",
+    "measured_crossovers",
+    "theory_comparison",
+    "wall_modulus",
+]
 
 #: Model names and their parameter names, in fit order.
 MODELS: dict[str, tuple[str, ...]] = {
@@ -282,6 +289,40 @@ def _crossover(w: NDArray[np.float64], Delta: NDArray[np.float64]) -> dict[str, 
     }
 
 
+def measured_crossovers(response: LinearResponse, tau: float = 0.05) -> dict[str, Any]:
+    """ω_p, n (`PhaseCrossover` on Δ(ω)) and ω_nl, ω_d (`ProfileShape`) of a linear response.
+
+    Returns
+    -------
+    dict
+        ``phi``, ``damping``, ``damping_law``, ``n_total``, ``omega_p``, ``omega_p_err``, ``n``,
+        ``n_err``, ``omega_p_status``, ``Delta_sign_changes`` (list, 1/τ), ``omega_d``,
+        ``omega_d_status``, ``omega_nl``, ``omega_d_vs_lowest``, ``omega_d_vs_lowest_status``.
+        Δ ≤ 0 points are left out of the power-law fit by `PhaseCrossover`.
+    """
+    attrs = response.dataset.attrs
+    crossover = _crossover(response.omega, response.Delta)
+    shape = response.profile_shape(tau=tau)
+    dynamic = response.profile_shape(tau=tau, reference="lowest")
+    return {
+        "phi": float(attrs["phi"]),
+        "damping": float(attrs["damping"]),
+        "damping_law": str(attrs["damping_law"]),
+        "n_total": int(attrs["n_total"]),
+        "omega_p": crossover["omega_p"],
+        "omega_p_err": crossover["omega_p_err"],
+        "n": crossover["n"],
+        "n_err": crossover["n_err"],
+        "omega_p_status": crossover["omega_p_status"],
+        "Delta_sign_changes": list(np.asarray(crossover.get("sign_changes", []), float)),
+        "omega_d": shape.omega_d,
+        "omega_d_status": shape.omega_d_status,
+        "omega_nl": shape.omega_nl,
+        "omega_d_vs_lowest": dynamic.omega_d,
+        "omega_d_vs_lowest_status": dynamic.omega_d_status,
+    }
+
+
 def theory_comparison(
     responses: LinearResponse | Sequence[LinearResponse],
     models: Sequence[str] = ("kelvin-voigt", "maxwell", "fractional-kv", "power-law"),
@@ -324,27 +365,7 @@ def theory_comparison(
             raise ValueError(f"model={m!r} is not known; allowed: {', '.join(MODELS)}")
     rows = []
     for lr in items:
-        attrs = lr.dataset.attrs
-        measured = _crossover(lr.omega, lr.Delta)
-        shape = lr.profile_shape(tau=tau)
-        dynamic = lr.profile_shape(tau=tau, reference="lowest")
-        base = {
-            "phi": float(attrs["phi"]),
-            "damping": float(attrs["damping"]),
-            "damping_law": str(attrs["damping_law"]),
-            "n_total": int(attrs["n_total"]),
-            "omega_p": measured["omega_p"],
-            "omega_p_err": measured["omega_p_err"],
-            "n": measured["n"],
-            "n_err": measured["n_err"],
-            "omega_p_status": measured["omega_p_status"],
-            "Delta_sign_changes": list(np.asarray(measured.get("sign_changes", []), float)),
-            "omega_d": shape.omega_d,
-            "omega_d_status": shape.omega_d_status,
-            "omega_nl": shape.omega_nl,
-            "omega_d_vs_lowest": dynamic.omega_d,
-            "omega_d_vs_lowest_status": dynamic.omega_d_status,
-        }
+        base = measured_crossovers(lr, tau=tau)
         for m in models:
             fit = fit_continuum(lr, m, omega_range=omega_range, tau=tau)
             pred = fit.predictions

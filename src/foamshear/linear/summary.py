@@ -9,7 +9,7 @@ import numpy as np
 import xarray as xr
 from numpy.typing import ArrayLike
 
-from foamshear.linear.continuum import MODELS, theory_comparison
+from foamshear.linear.continuum import MODELS, measured_crossovers, theory_comparison
 from foamshear.linear_response import linear_response
 from foamshear.packing import Packing
 
@@ -47,48 +47,47 @@ def linear_response_summary(
     Returns
     -------
     xarray.Dataset
-        The `LinearResponse` dataset (no per-bubble displacements) plus, on dim ``model``, the
-        fitted parameters and predictions of `theory_comparison` (``G``, ``eta``, ``tau_M``, ``c``,
-        ``alpha``, ``fit_residual_rms``, ``model_omega_p``, ``model_omega_p_analytic``,
-        ``model_n``, ``model_omega_d``, ``model_omega_d_bins``), and attributes with the measured
+        The `LinearResponse` dataset (no per-bubble displacements) plus, on dim ``model`` (absent
+        if ``models`` is empty), the fitted parameters and predictions of `theory_comparison`
+        (``G``, ``eta``, ``tau_M``, ``c``, ``alpha``, ``fit_residual_rms``, ``model_omega_p``,
+        ``model_omega_p_analytic``, ``model_n``, ``model_omega_d``, ``model_omega_d_bins``), and
+        attributes with the measured
         ``omega_p``, ``omega_p_err``, ``n``, ``n_err``, ``omega_p_status``, ``omega_d``,
-        ``omega_d_status``, ``omega_nl``, ``tau`` and ``Delta_sign_changes`` (1/τ).
+        ``omega_d_status``, ``omega_nl``, ``omega_d_vs_lowest``, ``tau``; the variable
+        ``Delta_sign_changes`` (dim ``sign_change``, 1/τ).
     """
     lr = linear_response(
         packing, omegas, damping=damping, damping_law=damping_law, amplitude=amplitude,
         bin_height=bin_height, mass=mass, particles=False,
     )  # fmt: skip
-    table = theory_comparison(lr, models=models, omega_range=omega_range, tau=tau)
+    measured = measured_crossovers(lr, tau=tau)
     ds = lr.dataset.copy()
-    ds = ds.assign_coords(model=("model", list(table["model"])))
-    for col, name in (
-        ("G", "G"),
-        ("eta", "eta"),
-        ("tau", "tau_M"),
-        ("c", "c"),
-        ("alpha", "alpha"),
-        ("fit_residual_rms", "fit_residual_rms"),
-        ("model_omega_p", "model_omega_p"),
-        ("model_omega_p_analytic", "model_omega_p_analytic"),
-        ("model_n", "model_n"),
-        ("model_omega_d", "model_omega_d"),
-        ("model_omega_d_bins", "model_omega_d_bins"),
-    ):
-        ds[name] = ("model", table[col].to_numpy(dtype=float))
-    first = table.iloc[0]
-    ds.attrs.update(
-        {
-            "tau": float(tau),
-            "omega_p": float(first["omega_p"]),
-            "omega_p_err": float(first["omega_p_err"]),
-            "n": float(first["n"]),
-            "n_err": float(first["n_err"]),
-            "omega_p_status": str(first["omega_p_status"]),
-            "omega_d": float(first["omega_d"]),
-            "omega_d_status": str(first["omega_d_status"]),
-            "omega_nl": float(first["omega_nl"]),
-            "Delta_sign_changes": np.asarray(first["Delta_sign_changes"], dtype=float),
-            "fit_omega_range": np.asarray(omega_range if omega_range else [math.nan, math.nan]),
-        }
+    if len(models):
+        table = theory_comparison(lr, models=models, omega_range=omega_range, tau=tau)
+        ds = ds.assign_coords(model=("model", list(table["model"])))
+        for col, name in (
+            ("G", "G"),
+            ("eta", "eta"),
+            ("tau", "tau_M"),
+            ("c", "c"),
+            ("alpha", "alpha"),
+            ("fit_residual_rms", "fit_residual_rms"),
+            ("model_omega_p", "model_omega_p"),
+            ("model_omega_p_analytic", "model_omega_p_analytic"),
+            ("model_n", "model_n"),
+            ("model_omega_d", "model_omega_d"),
+            ("model_omega_d_bins", "model_omega_d_bins"),
+        ):
+            ds[name] = ("model", table[col].to_numpy(dtype=float))
+    ds.attrs["tau"] = float(tau)
+    ds.attrs["fit_omega_range"] = np.asarray(omega_range if omega_range else [math.nan, math.nan])
+    for key in ("omega_p", "omega_p_err", "n", "n_err", "omega_d", "omega_nl", "omega_d_vs_lowest"):
+        ds.attrs[key] = float(measured[key])
+    for key in ("omega_p_status", "omega_d_status", "omega_d_vs_lowest_status"):
+        ds.attrs[key] = str(measured[key])
+    ds["Delta_sign_changes"] = (
+        "sign_change",
+        np.asarray(measured["Delta_sign_changes"], dtype=float),
+        {"units": "1/tau", "meaning": "frequencies where Delta(omega) changes sign"},
     )
     return ds

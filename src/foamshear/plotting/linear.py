@@ -137,7 +137,7 @@ def plot_linear_moduli(
     ax.axhline(0.0, color="0.6", lw=0.6)
     ax.set_xlabel(r"$\omega$ ($\tau^{-1}$)")
     ax.set_ylabel(r"$\hat\Sigma_{xy}/\hat\gamma$ ($\epsilon/\sigma^2$)")
-    ax.legend(fontsize=6)
+    ax.legend(fontsize=5.5, ncol=2, loc="lower left")
     return ax
 
 
