@@ -25,6 +25,9 @@ from foamshear.cli import theory as _theory  # noqa: E402
 
 app.add_typer(_theory.app, name="theory")
 app.command("analyze")(_analyze.analyze)
+from foamshear.cli import linear as _linear  # noqa: E402
+
+app.add_typer(_linear.app, name="linear")
 
 
 def main() -> None:
