@@ -468,11 +468,12 @@ def render_frame(
 
 
 def _illumination(shape: tuple[int, int], gradient: float, vignette: float) -> NDArray[np.float64]:
+    """Relative light L = (1 + g(u + v))(1 − 2 c (u² + v²)), u, v ∈ [−½, ½] across the frame."""
     rows, cols = shape
     yy, xx = np.mgrid[0:rows, 0:cols]
     u = xx / max(cols - 1, 1) - 0.5
     v = yy / max(rows - 1, 1) - 0.5
-    return (1.0 + gradient * (u + v) / 1.0) * (1.0 - vignette * 2.0 * (u**2 + v**2))
+    return (1.0 + gradient * (u + v)) * (1.0 - vignette * 2.0 * (u**2 + v**2))
 
 
 def render_video(trajectory: Trajectory, settings: RenderSettings | None = None) -> RenderedVideo:
