@@ -39,6 +39,7 @@ __all__ = [
     "FrameStack",
     "read_frames",
     "read_tracks",
+    "validate_tracks",
     "write_frames",
     "write_tracks",
 ]
