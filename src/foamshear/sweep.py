@@ -865,6 +865,11 @@ def _filled(shape: tuple[int, ...], values: list[tuple[tuple[int, ...], Any]], d
     return arr
 
 
+def _none_first(v: Any) -> tuple[bool, Any]:
+    """Sort key that puts None (a default, e.g. ``dt``) before the values."""
+    return (v is not None, v)
+
+
 def _swept(points: Iterable[StatePoint], names: Iterable[str]) -> list[str]:
     pts = list(points)
     out = []
@@ -897,7 +902,7 @@ def collect(points: Sequence[StatePoint], store: Store | str | os.PathLike[str])
         if not pts:
             continue
         dims = pack_dims + _swept(pts, _RUN_KEYS[proto])
-        coords = {d: sorted({p.value(d) for p in pts}) for d in dims}
+        coords = {d: sorted({p.value(d) for p in pts}, key=_none_first) for d in dims}
         shape = tuple(len(coords[d]) for d in dims)
         records = []
         for p in pts:
