@@ -6,6 +6,7 @@
 `amplitude_sweep`            fixed ω: onset of contact changes, T1 events, harmonics, phase drift
 `fit_continuum`              a G*(ω) continuum (KV, Maxwell, fractional KV, power law) fitted to
                              the packing's apparent modulus, with its ω_p and ω_d
+`measured_crossovers`        ω_p, n, ω_d, ω_nl of the bubble model's own linear response
 `theory_comparison`          measured ω_p, ω_d against the fitted continua, per (φ, b*)
 `linear_response_summary`    one call for the report: response, crossovers and fits in a Dataset
 ===========================  ===================================================================
@@ -17,6 +18,7 @@ from foamshear.linear.continuum import (
     MODELS,
     ContinuumFit,
     fit_continuum,
+    measured_crossovers,
     theory_comparison,
     wall_modulus,
 )
@@ -31,6 +33,7 @@ __all__ = [
     "compare_time_domain",
     "fit_continuum",
     "linear_response_summary",
+    "measured_crossovers",
     "theory_comparison",
     "wall_modulus",
 ]

@@ -136,6 +136,16 @@ def compare_time_domain(
     )
 
 
+def _finite(values: np.ndarray) -> np.ndarray:
+    v = np.asarray(values, dtype=float).ravel()
+    return v[np.isfinite(v)]
+
+
+def _max(values: np.ndarray) -> float:
+    v = _finite(values)
+    return float(v.max()) if v.size else float("nan")
+
+
 def agreement_table(comparison: xr.Dataset, per_omega: bool = False) -> pd.DataFrame:
     """How well the time domain follows the linear response, per amplitude (or per (A, ω)).
 
@@ -162,22 +172,23 @@ def agreement_table(comparison: xr.Dataset, per_omega: bool = False) -> pd.DataF
     rows = []
     for A in comparison["amplitude"].values:
         c = comparison.sel(amplitude=A)
-        dd = np.abs(c["Delta_diff"].values)
+        dd = _finite(np.abs(c["Delta_diff"].values))
+        spread = _finite(c["Delta_td_cycle_spread"].values)
         rows.append(
             {
                 "amplitude": float(A),
                 "n_omega": int(c["omega"].size),
-                "max_abs_Delta_diff": float(np.nanmax(dd)),
-                "rms_Delta_diff": float(np.sqrt(np.nanmean(dd**2))),
-                "max_abs_delta_diff": float(np.nanmax(c["delta_diff_max"].values)),
-                "max_profile_diff": float(np.nanmax(c["profile_diff_max"].values)),
-                "max_G_rel_diff": float(np.nanmax(c["G_rel_diff"].values)),
-                "max_harmonic_ratio": float(
-                    np.nanmax(np.maximum(c["ratio3"].values, c["ratio5"].values))
-                ),
-                "t1_events": int(np.nansum(c["t1_events"].values)),
-                "max_contacts_lost": int(np.nanmax(c["contacts_lost_max"].values)),
-                "median_Delta_cycle_spread": float(np.nanmedian(c["Delta_td_cycle_spread"].values)),
+                "max_abs_Delta_diff": _max(dd),
+                "rms_Delta_diff": float(np.sqrt(np.mean(dd**2))) if dd.size else float("nan"),
+                "max_abs_delta_diff": _max(c["delta_diff_max"].values),
+                "max_profile_diff": _max(c["profile_diff_max"].values),
+                "max_G_rel_diff": _max(c["G_rel_diff"].values),
+                "max_harmonic_ratio": _max(np.maximum(c["ratio3"].values, c["ratio5"].values)),
+                "t1_events": int(np.sum(_finite(c["t1_events"].values))),
+                "max_contacts_lost": int(_max(c["contacts_lost_max"].values)),
+                "median_Delta_cycle_spread": float(np.median(spread))
+                if spread.size
+                else float("nan"),
             }
         )
     return pd.DataFrame(rows)
