@@ -374,13 +374,23 @@ class LinearSystem:
         f -= amplitude * (self.k_ww + 1j * omega * self.b_ww)
         return complex(f)
 
-    def softest_modes(self, k: int = 6) -> NDArray[np.float64]:
-        """The ``k`` smallest eigenvalues of M⁻¹K over the solved dof [1/τ²] (dense if small)."""
-        if self.n_dof <= 2000:
-            vals = np.linalg.eigvalsh(self.K.toarray()) / self.mass
-            return np.asarray(vals[:k])
-        vals = spla.eigsh(self.K, k=k, sigma=-1e-3, which="LM", return_eigenvectors=False)
-        return np.sort(np.asarray(vals)) / self.mass
+    def softest_modes(self, k: int = 6, dense_limit: int = 2500) -> NDArray[np.float64]:
+        """The ``k`` smallest eigenvalues of M⁻¹K over the solved dof [1/τ²], ascending.
+
+        Soft modes of a barely jammed packing (small eigenvalues) set the frequencies below which
+        its response is quasi-static.  Dense (``numpy.linalg.eigvalsh``) up to ``dense_limit``
+        dof, else sparse shift-invert (``scipy.sparse.linalg.eigsh``) about a slightly negative
+        shift.
+        """
+        k = int(k)
+        if not 1 <= k < self.n_dof:
+            raise ValueError(f"k={k} must lie in [1, {self.n_dof - 1}]")
+        if self.n_dof <= dense_limit:
+            vals = np.linalg.eigvalsh(self.K.toarray())[:k]
+        else:
+            shift = -1e-8 * float(abs(self.K).max())
+            vals = spla.eigsh(self.K, k=k, sigma=shift, which="LM", return_eigenvectors=False)
+        return np.sort(np.asarray(vals, dtype=float)) / self.mass
 
 
 def assemble(
@@ -479,12 +489,15 @@ class LinearResponse:
         ``profile``               omega, bin          1       v_x(y, 0)/(Aω) = Re Û/A
         ``stress_re``, ``..im``   omega               ε/σ²    Σ̂ = −F̂_top,x/L_x
         ``G_storage``, ``G_loss`` omega               ε/σ²    G′, G″ of Σ̂/(A/L_y)
+        ``residual``              omega               1       ‖ZU − f‖/‖f‖ of the sparse solve
         ``u_re``, ``u_im``        omega, particle,xy  σ       per-bubble complex displacement
         ========================  ==================  ======  ======================================
 
-        Coordinates ``omega`` (1/τ), ``y`` (bin centre, σ), ``y_lo``, ``y_hi``, ``count``;
-        attributes as a Run's (``damping``, ``damping_law``, ``amplitude``, ``mass``, ``Lx``,
-        ``Ly``, ``phi``, ...) plus ``rho``, ``n_contacts``, ``n_no_contact``, ``n_detached``.
+        With the per-bubble displacements also ``roles``, ``contact_number`` and ``detached``
+        (particle).  Coordinates ``omega`` (1/τ), ``y`` (bin centre, σ); ``y_lo``, ``y_hi``,
+        ``count`` (bin); attributes as a Run's (``damping``, ``damping_law``, ``amplitude``,
+        ``mass``, ``Lx``, ``Ly``, ``phi``, ...) plus ``rho`` (m N_interior/(L_x L_y)),
+        ``n_contacts``, ``n_no_contact``, ``n_detached``, ``n_dof``.
     """
 
     dataset: xr.Dataset

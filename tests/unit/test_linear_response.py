@@ -153,3 +153,13 @@ def test_save_and_load(tmp_path, response):
     assert back.dataset.attrs["damping_law"] == "contact"
     with pytest.raises(ValueError, match="does not exist"):
         LinearResponse.load(tmp_path / "missing.nc")
+
+
+def test_softest_modes_dense_and_sparse_agree(packing):
+    sys = assemble(packing)
+    dense = sys.softest_modes(5)
+    sparse = sys.softest_modes(5, dense_limit=0)
+    assert np.allclose(dense, sparse, rtol=1e-6, atol=1e-10)
+    assert dense[0] > -1e-8  # a stable packing: K is positive semi-definite on the solved dof
+    with pytest.raises(ValueError, match="k="):
+        sys.softest_modes(0)
