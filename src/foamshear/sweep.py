@@ -65,6 +65,7 @@ from foamshear.store import Store, state_key, write_json
 
 __all__ = [
     "PROTOCOLS",
+    "Executor",
     "Range",
     "StatePoint",
     "SweepError",
@@ -521,9 +522,14 @@ def make_packing_task(store_root: str, packing_params: dict[str, Any]) -> dict[s
             write_json(tmp / "params.json", {**params, "key": key})
             write_json(
                 tmp / "provenance.json",
-                {"started": started, "finished": _now(), "wall_time_s": wall,
-                 "attrs": packing.attrs, **_environment()},
-            )  # fmt: skip
+                {
+                    "started": started,
+                    "finished": _now(),
+                    "wall_time_s": wall,
+                    "attrs": packing.attrs,
+                    **_environment(),
+                },
+            )
     except Exception as exc:
         store.write_error(key, params, _error_info(exc, started), kind="packings")
         return {"key": key, "status": "failed", "error": _error_info(exc, started)["error"]}
@@ -636,12 +642,19 @@ def run_point_task(
             write_json(tmp / "analysis.json", analysis)
             write_json(
                 tmp / "provenance.json",
-                {"started": started, "finished": _now(), "wall_time_s": wall,
-                 "task_time_s": time.perf_counter() - t0, "steps": steps,
-                 "steps_per_s": steps / wall if wall > 0 else None, "dt": float(attrs["dt"]),
-                 "seed": point.packing.seed, "n_interior": int(attrs["n_interior"]),
-                 **_environment()},
-            )  # fmt: skip
+                {
+                    "started": started,
+                    "finished": _now(),
+                    "wall_time_s": wall,
+                    "task_time_s": time.perf_counter() - t0,
+                    "steps": steps,
+                    "steps_per_s": steps / wall if wall > 0 else None,
+                    "dt": float(attrs["dt"]),
+                    "seed": point.packing.seed,
+                    "n_interior": int(attrs["n_interior"]),
+                    **_environment(),
+                },
+            )
         checkpoint.unlink(missing_ok=True)
     except Exception as exc:
         info = _error_info(exc, started)
@@ -811,16 +824,22 @@ def _run_dask(
     try:
         result.n_workers = len(client.scheduler_info().get("workers", {})) or (n_workers or 1)
         pfuts = {
-            k: client.submit(make_packing_task, root, v, key=f"packing-{k}", pure=False,
-                             priority=10**9)
+            k: client.submit(
+                make_packing_task, root, v, key=f"packing-{k}", pure=False, priority=10**9
+            )
             for k, v in packings.items()
-        }  # fmt: skip
+        }
         futures = {}
         for p in todo:
             fut = client.submit(
-                run_point_task, root, p.params(), pfuts.get(p.packing_key),
-                key=f"{p.protocol}-{p.key}", pure=False, priority=int(estimate_cost(p)),
-            )  # fmt: skip
+                run_point_task,
+                root,
+                p.params(),
+                pfuts.get(p.packing_key),
+                key=f"{p.protocol}-{p.key}",
+                pure=False,
+                priority=int(estimate_cost(p)),
+            )
             futures[fut.key] = (fut, p)
         done = 0
         for fut in as_completed([f for f, _ in futures.values()]):
@@ -851,9 +870,13 @@ def _run_dask(
 # Gathering and status
 # ------------------------------------------------------------------------------------------------
 _OSC_SCALARS = (
-    "Delta", "Delta_err", "Delta_fit_err", "Delta_cycle_spread", "delta_bottom",
+    "Delta",
+    "Delta_err",
+    "Delta_fit_err",
+    "Delta_cycle_spread",
+    "delta_bottom",
     "delta_bottom_err",
-)  # fmt: skip
+)
 
 
 def _filled(shape: tuple[int, ...], values: list[tuple[tuple[int, ...], Any]], dtype: Any) -> Any:
@@ -934,14 +957,19 @@ def collect(points: Sequence[StatePoint], store: Store | str | os.PathLike[str])
                         arr[idx][: len(v)] = np.asarray(v, dtype=float)
                 data[name] = ((*dims, "bin"), arr)
         else:
-            scalar("stress_wall", [(r[0], r[3].get("stress", {}).get("mean")) for r in records],
-                   float)  # fmt: skip
-            scalar("stress_wall_err",
-                   [(r[0], r[3].get("stress", {}).get("err")) for r in records], float)  # fmt: skip
+            scalar(
+                "stress_wall", [(r[0], r[3].get("stress", {}).get("mean")) for r in records], float
+            )
+            scalar(
+                "stress_wall_err",
+                [(r[0], r[3].get("stress", {}).get("err")) for r in records],
+                float,
+            )
         parts.append(xr.Dataset(data, coords=coords))
     ds = xr.merge(parts, compat="no_conflicts", join="outer") if parts else xr.Dataset()
-    ds.attrs.update({"store": str(store.root), "n_points": len(points),
-                     "foamshear_version": __version__})  # fmt: skip
+    ds.attrs.update(
+        {"store": str(store.root), "n_points": len(points), "foamshear_version": __version__}
+    )
     return ds
 
 
@@ -970,5 +998,9 @@ def sweep_status(
         if st == "failed":
             err = store.error(k) or {}
             failed.append({"key": k, "label": labels[k], "error": err.get("error", "?")})
-    return {"counts": counts, "total": len(keys), "failed": failed,
-            "packings": store.summary("packings")}  # fmt: skip
+    return {
+        "counts": counts,
+        "total": len(keys),
+        "failed": failed,
+        "packings": store.summary("packings"),
+    }

@@ -28,6 +28,9 @@ app.command("analyze")(_analyze.analyze)
 from foamshear.cli import linear as _linear  # noqa: E402
 
 app.add_typer(_linear.app, name="linear")
+from foamshear.cli import sweep as _sweep  # noqa: E402
+
+_sweep.register(app)  # foamshear sweep run|status, foamshear reproduce
 
 
 def main() -> None:

@@ -1,0 +1,77 @@
+"""``foamshear reproduce [--full] [--out DIR] [--preset test|quick|full]``."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Annotated, cast
+
+import typer
+
+from foamshear.cli.engine import console, friendly_errors
+
+__all__ = ["reproduce"]
+
+
+def reproduce(
+    out: Annotated[Path, typer.Option("--out", "-o", help="output directory")] = Path(
+        "results/reproduce"
+    ),
+    full: Annotated[
+        bool, typer.Option("--full", help="the paper's sizes (= --preset full)")
+    ] = False,
+    preset: Annotated[str | None, typer.Option(help="test | quick (default) | full")] = None,
+    executor: Annotated[
+        str, typer.Option(help="dask (LocalCluster or --scheduler) | local (this process)")
+    ] = "dask",
+    scheduler: Annotated[
+        str | None, typer.Option(help="address of a running Dask scheduler, tcp://HOST:PORT")
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option(help="LocalCluster worker processes (default: one per core)")
+    ] = None,
+    linear: Annotated[
+        bool, typer.Option("--linear/--no-linear", help="add the frequency-domain response")
+    ] = True,
+) -> None:
+    """Reproduce the paper: runs, analysis, figures 2-6 and 11-13, and an offline HTML report.
+
+    Resumable: the runs are records of a store in OUT/store, so a second call only computes what
+    is missing and redraws the figures and the report.
+    """
+    from foamshear.cli.sweep import point_progress
+    from foamshear.reproduce import PRESETS
+    from foamshear.reproduce import reproduce as run_reproduction
+    from foamshear.sweep import Executor, expand
+
+    with friendly_errors():
+        if full and preset not in (None, "full"):
+            raise ValueError(f"--full and --preset {preset} contradict each other")
+        name = "full" if full else (preset or "quick")
+        if name not in PRESETS:
+            raise ValueError(f"--preset {name!r} is not known; allowed: {', '.join(PRESETS)}")
+        if executor not in ("dask", "local"):
+            raise ValueError(f"--executor={executor!r} is not known; allowed: dask, local")
+        t0 = time.perf_counter()
+        n_points = len(expand(PRESETS[name].sweep_spec()))
+        with point_progress(f"reproduce {name}", n_points) as update:
+            results = run_reproduction(
+                name,
+                out,
+                executor=cast(Executor, executor),
+                scheduler=scheduler,
+                n_workers=workers,
+                linear=linear,
+                log=lambda line: console.print(line, highlight=False),
+                progress=update,
+            )
+    agree = [r for r in results["comparison"] if r["agree"] in ("yes", "no", "not measured")]
+    n_yes = sum(r["agree"] == "yes" for r in agree)
+    console.print(
+        f"reproduction '{name}' done in {time.perf_counter() - t0:.1f} s: {n_yes} of {len(agree)}"
+        f" comparisons with the paper agree; report {results['report']}",
+        highlight=False,
+    )
+    if results["failed"]:
+        console.print(f"[red]{len(results['failed'])} runs failed[/] (listed in the report)")
+        raise typer.Exit(1)

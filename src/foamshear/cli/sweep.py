@@ -1,0 +1,179 @@
+"""``foamshear sweep run SPEC.toml --store DIR`` and ``foamshear sweep status --store DIR``."""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Annotated, Any, cast
+
+import typer
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+
+from foamshear.cli.engine import console, friendly_errors
+
+__all__ = ["app", "point_progress", "register"]
+
+app = typer.Typer(
+    help="Sweeps of state points into a store of hashed records (locally or on Dask).",
+    no_args_is_help=True,
+)
+
+
+@contextmanager
+def point_progress(label: str, total: int) -> Iterator[Callable[[int, int, dict[str, Any]], None]]:
+    """A rich progress bar over state points (failures counted), for `run_sweep(progress=...)`."""
+    columns = (
+        TextColumn(f"[bold]{label}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("points"),
+        TextColumn("{task.fields[failed]}"),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+    )
+    failed = 0
+    with Progress(*columns, console=console, transient=False) as bar:
+        task = bar.add_task(label, total=max(total, 1), failed="")
+
+        def update(done: int, n: int, result: dict[str, Any]) -> None:
+            nonlocal failed
+            if result.get("status") == "failed":
+                failed += 1
+                console.print(
+                    f"[red]failed[/] {result['key']}: {result.get('error', '?')}",
+                    highlight=False,
+                    soft_wrap=True,
+                )
+            bar.update(
+                task, completed=done, total=n, failed=f"[red]{failed} failed[/]" if failed else ""
+            )
+
+        yield update
+
+
+def _report_failures(result: Any) -> None:
+    for r in result.failed:
+        console.print(f"[red]failed[/] {r['key']}: {r['error']}", highlight=False, soft_wrap=True)
+
+
+@app.command("run")
+def run(
+    spec: Annotated[Path, typer.Argument(help="sweep specification (TOML)")],
+    store: Annotated[Path, typer.Option("--store", "-s", help="store directory")] = Path("store"),
+    scheduler: Annotated[
+        str | None, typer.Option(help="address of a running Dask scheduler, tcp://HOST:PORT")
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option(help="LocalCluster worker processes (default: one per core)")
+    ] = None,
+    executor: Annotated[
+        str, typer.Option(help="dask (LocalCluster or --scheduler) | local (this process)")
+    ] = "dask",
+    retry_failed: Annotated[
+        bool, typer.Option("--retry-failed/--no-retry-failed", help="rerun failed points")
+    ] = True,
+    output: Annotated[
+        Path | None, typer.Option(help="NetCDF of the gathered results (default STORE/sweep.nc)")
+    ] = None,
+) -> None:
+    """Run every point of SPEC not yet complete in the store; gather the results (NetCDF)."""
+    from foamshear.store import Store
+    from foamshear.sweep import Executor, expand, load_spec, run_sweep
+
+    with friendly_errors():
+        if executor not in ("dask", "local"):
+            raise ValueError(f"--executor={executor!r} is not known; allowed: dask, local")
+        sweep = load_spec(spec)
+        points = expand(sweep)
+        st = Store(store)
+        complete = sum(st.status(p.key) == "complete" for p in points)
+        n_osc = sum(p.protocol == "oscillatory" for p in points)
+        where = (
+            f"scheduler {scheduler}"
+            if scheduler
+            else (
+                "this process"
+                if executor == "local"
+                else f"a LocalCluster of {workers or len(os.sched_getaffinity(0))} workers"
+            )
+        )
+        console.print(
+            f"sweep {sweep.name!r}: {len(points)} points ({n_osc} oscillatory, "
+            f"{len(points) - n_osc} steady), {complete} complete in {store}; running "
+            f"{len(points) - complete} on {where}",
+            highlight=False,
+        )
+        t0 = time.perf_counter()
+        with point_progress(sweep.name, len(points) - complete) as update:
+            result = run_sweep(
+                sweep,
+                st,
+                executor=cast(Executor, executor),
+                scheduler=scheduler,
+                n_workers=workers,
+                retry_failed=retry_failed,
+                progress=update,
+            )
+        ds = result.dataset()
+        out = output or st.root / "sweep.nc"
+        tmp = out.with_name(out.name + ".tmp")
+        ds.to_netcdf(tmp, engine="h5netcdf")
+        os.replace(tmp, out)
+    done = len(result.completed)
+    console.print(
+        f"{done} computed, {len(result.skipped)} already complete, {len(result.failed)} failed "
+        f"in {time.perf_counter() - t0:.1f} s; results in {out}",
+        highlight=False,
+    )
+    if result.failed:
+        _report_failures(result)
+        raise typer.Exit(1)
+
+
+@app.command("status")
+def status(
+    store: Annotated[Path, typer.Option("--store", "-s", help="store directory")] = Path("store"),
+    spec: Annotated[
+        Path | None, typer.Argument(help="sweep specification: count its points only")
+    ] = None,
+) -> None:
+    """Complete, failed, corrupt (and, with SPEC, missing) records; the errors of failed ones."""
+    from foamshear.store import Store
+    from foamshear.sweep import load_spec, sweep_status
+
+    with friendly_errors():
+        st = Store(store, create=False)
+        info = sweep_status(st, load_spec(spec) if spec is not None else None)
+    c = info["counts"]
+    line = f"{info['total']} points: {c['complete']} complete, {c['failed']} failed, "
+    line += f"{c['corrupt']} corrupt"
+    if spec is not None:
+        line += f", {c['missing']} missing"
+    p = info["packings"]
+    console.print(
+        f"{line}; packings: {p['complete']} complete, {p['failed']} failed", highlight=False
+    )
+    for f in info["failed"]:
+        console.print(
+            f"[red]failed[/] {f['key']} {f['label']}: {f['error']}", highlight=False, soft_wrap=True
+        )
+    if c["failed"] or c["corrupt"]:
+        raise typer.Exit(1)
+
+
+def register(root: typer.Typer) -> None:
+    """Add ``foamshear sweep`` and ``foamshear reproduce`` to the top-level application."""
+    from foamshear.cli.reproduce import reproduce
+
+    root.add_typer(app, name="sweep")
+    root.command("reproduce")(reproduce)

@@ -1,0 +1,435 @@
+"""The reproduction report: one self-contained, offline HTML file.
+
+`write_report` turns the ``results.json`` of `foamshear.reproduce` and its figures into a single
+HTML page: figures embedded as base64 PNG (no external file, no network), the table of every
+number of SPEC §6 (the paper's value, the measured value with its uncertainty, the run
+parameters, whether they agree within errors: misses are shown as misses), the per-series results,
+the sensitivity of ω_d to τ and of γ̇_c to the power-law points, the frequency-domain linear
+response (clearly labelled as an addition), the failed points and the wall times and engine
+throughput of the runs.  A few lines of inline JavaScript only record, on ``<body>``, how many
+figures the browser decoded (``data-figures-loaded``), for automated checks.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import math
+import os
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+__all__ = ["format_value", "render_report", "write_report"]
+
+_CSS = """
+body { font-family: "DejaVu Serif", Georgia, serif; max-width: 1100px; margin: 2em auto;
+       padding: 0 1em; color: #111; line-height: 1.4; }
+h1 { font-size: 1.6em; } h2 { font-size: 1.25em; margin-top: 2em; border-bottom: 1px solid #ccc; }
+table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.88em; }
+th, td { border: 1px solid #bbb; padding: 0.25em 0.5em; vertical-align: top; text-align: left; }
+th { background: #f0f0f0; }
+td.num { text-align: right; font-family: "DejaVu Sans Mono", monospace; white-space: nowrap; }
+td.yes { background: #d9f2d9; } td.no { background: #f8d0d0; font-weight: bold; }
+td.missing { background: #fbe8c8; } td.na { color: #666; }
+.note { color: #555; font-size: 0.9em; }
+.warning { background: #fff4d6; border: 1px solid #e0c060; padding: 0.6em 1em; }
+figure { margin: 1.2em 0; } figure img { max-width: 100%; border: 1px solid #ddd; }
+figcaption { font-size: 0.9em; color: #333; }
+"""
+
+_SCRIPT = """
+(function () {
+  function count() {
+    var imgs = document.querySelectorAll("figure img");
+    var ok = 0;
+    for (var i = 0; i < imgs.length; i++) {
+      if (imgs[i].complete && imgs[i].naturalWidth > 0) { ok += 1; }
+    }
+    document.body.setAttribute("data-figures-loaded", ok + "/" + imgs.length);
+  }
+  window.addEventListener("load", count);
+})();
+"""
+
+#: Captions of the figures, by file stem.
+CAPTIONS = {
+    "fig2_kv_profiles_solid_liquid": "Fig. 2 — Kelvin–Voigt theory: normalised profiles of (a) the "
+    "pure solid and (b) the pure liquid.",
+    "fig3_kv_profiles_beta1": "Fig. 3 — Kelvin–Voigt theory: profiles at β = 1.",
+    "fig4_kv_total_phase": "Fig. 4 — Kelvin–Voigt theory: Δ(ω) for β = 0 … 0.5, slope-1 and "
+    "slope-3 guides.",
+    "fig5_kv_crossover_frequencies": "Fig. 5 — Kelvin–Voigt theory: ω_p (analytic) and ω_d "
+    "(numerical) against β.",
+    "fig6_flow_curve": "Fig. 6 — simulated flow curve (stress felt by the driven wall) with the "
+    "high-rate power law, its ±10 % band and γ̇_c.",
+    "fig11_velocity_profiles": "Fig. 11 — simulated normalised velocity profiles v_x(y)/v_x(L_y) "
+    "at maximal wall velocity (error bars: within-bin rms).",
+    "fig12_total_phase": "Fig. 12 — simulated total phase shift Δ(ω), signed (negative values on "
+    "a symlog axis), with the fitted slope-n and slope-1 power laws and ω_p; the grey line, where "
+    "present, is the frequency-domain linear response of the same packing (an addition, not the "
+    "reproduction).",
+    "fig13_crossover_ratios": "Fig. 13 — ω_d/ω_c (top) and ω_p/ω_c (bottom) against b* at "
+    "φ = 0.86 (left) and against φ at b* = 2 (right); the bubble-raft value as a solid line "
+    "between dashed lines (its error).",
+    "calibration_phi_damping": "Calibration (foamshear.experiment.calibration): the (φ, b*) state "
+    "points against the raft's ratios.",
+}
+
+
+def format_value(value: Any, err: Any = None, digits: int = 3) -> str:
+    """``value ± err`` with ``digits`` significant digits; "—" for a missing value."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return "—"
+    if not math.isfinite(v):
+        return "—"
+    text = f"{v:.{digits}g}"
+    try:
+        e = float(err)
+    except (TypeError, ValueError):
+        return text
+    if math.isfinite(e) and e > 0:
+        text += f" ± {e:.2g}"
+    return text
+
+
+def _esc(x: Any) -> str:
+    return html.escape(str(x), quote=True)
+
+
+def _table(header: Sequence[str], rows: Iterable[Sequence[tuple[str, str]]], cls: str) -> str:
+    """An HTML table; each cell is (html, css class)."""
+    out = [f'<table class="{cls}"><thead><tr>']
+    out += [f"<th>{_esc(h)}</th>" for h in header]
+    out.append("</tr></thead><tbody>")
+    for r in rows:
+        out.append("<tr>" + "".join(f'<td class="{c}">{h}</td>' for h, c in r) + "</tr>")
+    out.append("</tbody></table>")
+    return "".join(out)
+
+
+def _agree_class(agree: str) -> str:
+    return {"yes": "yes", "no": "no", "not measured": "missing"}.get(agree, "na")
+
+
+def _comparison_table(rows: list[dict[str, Any]]) -> str:
+    body = []
+    for r in rows:
+        unit = f" {r['unit']}" if r.get("unit") else ""
+        measured = format_value(r["value"], r["err"])
+        measured = measured + unit if measured != "—" else "— (not measured)"
+        agree = r["agree"]
+        body.append(
+            [
+                (_esc(r["quantity"]), ""),
+                (_esc(r["paper"]), ""),
+                (_esc(measured), "num"),
+                (_esc(r["params"]), "note"),
+                (
+                    _esc(agree)
+                    + (f'<br><span class="note">{_esc(r["note"])}</span>' if r.get("note") else ""),
+                    _agree_class(agree),
+                ),
+            ]
+        )
+    return _table(
+        ["quantity", "paper (SPEC §6)", "measured", "run parameters", "agrees"], body, "comparison"
+    )
+
+
+def _series_table(series: list[dict[str, Any]]) -> str:
+    body = []
+    for s in series:
+        cr, sh, fl, ra = s["crossover"], s["shape"], s["flow"], s["ratios"]
+        body.append(
+            [
+                (format_value(s["phi"]), "num"),
+                (format_value(s["damping"]), "num"),
+                (
+                    str(len(s["omega"]))
+                    + (
+                        f" ({s['n_oscillatory_failed']} failed)"
+                        if s["n_oscillatory_failed"]
+                        else ""
+                    ),
+                    "num",
+                ),
+                (format_value(cr.get("omega_p"), cr.get("omega_p_err")), "num"),
+                (format_value(cr.get("n"), cr.get("n_err")), "num"),
+                (format_value(sh.get("omega_d"), sh.get("omega_d_err")), "num"),
+                (format_value(sh.get("omega_nl")), "num"),
+                (format_value(fl.get("gamma_dot_c"), fl.get("gamma_dot_c_err")), "num"),
+                (
+                    format_value(
+                        ra.get("omega_d_over_omega_c"), ra.get("omega_d_over_omega_c_err")
+                    ),
+                    "num",
+                ),
+                (
+                    format_value(
+                        ra.get("omega_p_over_omega_c"), ra.get("omega_p_over_omega_c_err")
+                    ),
+                    "num",
+                ),
+                (
+                    _esc(
+                        "; ".join(
+                            str(x)
+                            for x in (
+                                cr.get("status"),
+                                sh.get("omega_d_status"),
+                                fl.get("gamma_dot_c_status"),
+                            )
+                            if x
+                        )
+                    ),
+                    "note",
+                ),
+                (str(sum(s["t1_events"])), "num"),
+            ]
+        )
+    header = [
+        "φ",
+        "b*",
+        "ω points",
+        "ω_p",
+        "n",
+        "ω_d",
+        "ω_nl",
+        "γ̇_c",
+        "ω_d/ω_c",
+        "ω_p/ω_c",
+        "status (ω_p; ω_d; γ̇_c)",
+        "T1 events",
+    ]
+    return _table(header, body, "series")
+
+
+def _sensitivity(ref: dict[str, Any]) -> str:
+    parts = []
+    tau_rows = ref["shape"].get("tau_table") or []
+    if tau_rows:
+        body = [
+            [
+                (format_value(r["tau"]), "num"),
+                (format_value(r["omega_d"]), "num"),
+                (_esc(r["omega_d_status"]), "note"),
+                (format_value(r["omega_nl"]), "num"),
+                (_esc(r["omega_nl_status"]), "note"),
+            ]
+            for r in tau_rows
+        ]
+        parts.append("<p>ω_d and ω_nl of the reference series against the tolerance τ:</p>")
+        parts.append(_table(["τ", "ω_d", "status", "ω_nl", "status"], body, "tau"))
+    nh_rows = ref["flow"].get("n_high_table") or []
+    if nh_rows:
+        body = [
+            [
+                (str(r["n_high"]), "num"),
+                (format_value(r["alpha"]), "num"),
+                (format_value(r["gamma_dot_c"]), "num"),
+                (_esc(r["status"]), "note"),
+            ]
+            for r in nh_rows
+        ]
+        parts.append(
+            "<p>γ̇_c of the reference flow curve against the number of highest-rate "
+            "points that define the power law (the rule uses "
+            f"n_high = {_esc(ref['flow'].get('n_high', '?'))}):</p>"
+        )
+        parts.append(_table(["n_high", "α", "γ̇_c", "status"], body, "nhigh"))
+    free = ref.get("crossover_m_free") or {}
+    if free:
+        parts.append(
+            "<p>ω_p with the high-frequency exponent m fitted instead of fixed: ω_p = "
+            f"{_esc(format_value(free.get('omega_p'), free.get('omega_p_err')))}, n = "
+            f"{_esc(format_value(free.get('n'), free.get('n_err')))}, m = "
+            f"{_esc(format_value(free.get('m'), free.get('m_err')))} "
+            f"({_esc(free.get('status', ''))}).</p>"
+        )
+    return "".join(parts)
+
+
+def _linear(lr: dict[str, Any] | None) -> str:
+    if not lr:
+        return "<p>Not computed.</p>"
+    if lr.get("status") != "ok":
+        return f"<p>{_esc(lr.get('status'))}</p>"
+    body = [
+        [
+            (_esc("ω_p"), ""),
+            (format_value(lr.get("omega_p"), lr.get("omega_p_err")), "num"),
+            (_esc(lr.get("omega_p_status", "")), "note"),
+        ],
+        [(_esc("n"), ""), (format_value(lr.get("n"), lr.get("n_err")), "num"), ("", "")],
+        [
+            (_esc("ω_d"), ""),
+            (format_value(lr.get("omega_d")), "num"),
+            (_esc(lr.get("omega_d_status", "")), "note"),
+        ],
+        [(_esc("ω_nl"), ""), (format_value(lr.get("omega_nl")), "num"), ("", "")],
+    ]
+    return (
+        f"<p>{_esc(lr['label'])}, at φ = {format_value(lr['phi'])}, b* = "
+        f"{format_value(lr['damping'])}, {len(lr.get('omega', []))} frequencies, computed in "
+        f"{format_value(lr['wall_time_s'])} s.  These numbers are not part of the reproduction "
+        "(which is the time-domain runs above).</p>"
+        + _table(["quantity (linear response)", "value (1/τ)", "status"], body, "linear")
+    )
+
+
+def _timings(results: dict[str, Any]) -> str:
+    t = results["timings"]
+    e = results["engine"]
+    rows = [
+        [(_esc(k.replace("_s", "").replace("_", " ")), ""), (format_value(v, digits=4), "num")]
+        for k, v in t.items()
+    ]
+    part = _table(["phase", "wall time (s)"], rows, "timings")
+    erows = []
+    for proto in ("oscillatory", "steady", "total"):
+        v = e[proto]
+        erows.append(
+            [
+                (_esc(proto), ""),
+                (str(v["runs"]), "num"),
+                (format_value(v["engine_wall_s"], digits=4), "num"),
+                (format_value(v["steps"], digits=4), "num"),
+                (format_value(v["steps_per_s"], digits=4), "num"),
+                (format_value(v.get("bubble_steps_per_s"), digits=4), "num"),
+            ]
+        )
+    part += _table(
+        [
+            "runs",
+            "count",
+            "engine time (s, summed over workers)",
+            "steps",
+            "steps/s per core",
+            "interior-bubble steps/s",
+        ],
+        erows,
+        "engine",
+    )
+    part += (
+        f'<p class="note">Executor: {_esc(results["executor"])} with '
+        f"{_esc(results['n_workers'])} worker(s) on {_esc(results['host'])} "
+        f"({_esc(results['cores'])} cores usable); {_esc(results['computed_now'])} runs computed "
+        f"by this invocation, {_esc(results['skipped'])} already complete in the store.  Measured "
+        "single-core engine speed before the sweep: "
+        f"{_esc(format_value(results['measured_steps_per_s_one_core'], digits=4))} steps/s at "
+        f"N_t = {_esc(results['preset']['n_total'])}.</p>"
+    )
+    return part
+
+
+def _figure(path: Path, caption: str) -> str:
+    data = base64.b64encode(path.read_bytes()).decode("ascii")
+    return (
+        f'<figure id="{_esc(path.stem)}"><img alt="{_esc(caption)}" '
+        f'src="data:image/png;base64,{data}"><figcaption>{_esc(caption)}</figcaption></figure>'
+    )
+
+
+def render_report(results: dict[str, Any], base: Path) -> str:
+    """The report's HTML text; figure paths in ``results["figures"]`` are relative to ``base``."""
+    preset = results["preset"]
+    comparison = results["comparison"]
+    n_yes = sum(r["agree"] == "yes" for r in comparison)
+    n_judged = sum(r["agree"] in ("yes", "no", "not measured") for r in comparison)
+    ref = next(
+        s
+        for s in results["series"]
+        if (s["phi"], s["damping"]) == (preset["phi_ref"], preset["damping_ref"])
+    )
+    parts = [
+        "<!DOCTYPE html>",
+        '<html lang="en"><head><meta charset="utf-8">',
+        '<meta name="viewport" content="width=device-width, initial-scale=1">',
+        f"<title>foamshear reproduction ({_esc(preset['name'])})</title>",
+        f"<style>{_CSS}</style></head><body>",
+        "<h1>Low-amplitude oscillatory shear of 2D model foams: reproduction report</h1>",
+        f'<p class="note">foamshear {_esc(results["foamshear_version"])}, preset '
+        f"<b>{_esc(preset['name'])}</b> ({_esc(preset['description'])}), created "
+        f"{_esc(results['created'])} on {_esc(results['host'])}, Python "
+        f"{_esc(results['python'])}.  Every measured number comes from this run's data by the "
+        "fixed rules of foamshear.analysis; the paper's values are the reference only.</p>",
+    ]
+    if preset["name"] != "full" or preset["n_total"] != 1280:
+        parts.append(
+            '<p class="warning">This is not the paper\'s system: N_t = '
+            f"{_esc(preset['n_total'])} (paper 1280), {_esc(preset['transient_cycles'])} + "
+            f"{_esc(preset['cycles'])} cycles (paper 5 + 15).  Frequencies set by the gap L_y "
+            "(ω_d, ω_nl) are not expected to match the paper at this size.  Run "
+            "<code>foamshear reproduce --full</code> for the paper's sizes.</p>"
+        )
+    parts += [
+        "<h2>The paper's numbers (SPEC §6)</h2>",
+        f"<p>{n_yes} of {n_judged} comparisons agree within errors.  Paper values written "
+        "“≈ x” carry no error: they agree when the measured interval contains x.  ω_d and γ̇_c "
+        "lie between two sampled values; their uncertainty is half that interval.  ω_p and n "
+        "come from a least-squares fit of Δ(ω) (covariance scaled by χ²).  Experimental "
+        "numbers are compared through ω/ω_c, ω_c = 2πγ̇_c of each system's own flow curve.</p>",
+        _comparison_table(comparison),
+        "<h2>Every (φ, b*) series</h2>",
+        _series_table(results["series"]),
+        "<h2>Sensitivity of the rules (reference series)</h2>",
+        _sensitivity(ref),
+        "<h2>Frequency-domain linear response (an addition)</h2>",
+        _linear(results.get("linear_response")),
+    ]
+    cal = results.get("calibration") or {}
+    if cal.get("status") == "ok":
+        rng = cal.get("ranges", {})
+        parts.append(
+            "<h2>Calibration against the raft</h2><p>"
+            f"{_esc(cal['n_agree'])} of {_esc(cal['n_points'])} (φ, b*) points agree with both "
+            f"raft ratios within {_esc(cal['n_sigma'])}σ; φ range {_esc(rng.get('phi'))}, b* "
+            f"range {_esc(rng.get('b_star', rng.get('damping')))}; best point φ = "
+            f"{_esc(format_value(cal['best'].get('phi')))}, b* = "
+            f"{_esc(format_value(cal['best'].get('b_star', cal['best'].get('damping'))))}.</p>"
+        )
+    elif cal:
+        parts.append(f"<h2>Calibration against the raft</h2><p>{_esc(cal.get('status'))}</p>")
+    parts.append("<h2>Figures</h2>")
+    for rel in results["figures"]:
+        p = base / rel
+        if p.suffix == ".png" and p.is_file():
+            parts.append(_figure(p, CAPTIONS.get(p.stem, p.stem)))
+    parts.append("<h2>Failed points</h2>")
+    if results["failed"]:
+        parts.append(
+            _table(
+                ["key", "point", "error"],
+                [
+                    [(_esc(f["key"]), "note"), (_esc(f["label"]), ""), (_esc(f["error"]), "")]
+                    for f in results["failed"]
+                ],
+                "failed",
+            )
+        )
+    else:
+        parts.append("<p>None.</p>")
+    parts += ["<h2>Wall time and throughput</h2>", _timings(results)]
+    parts += [
+        "<h2>Run parameters</h2>",
+        f"<pre>{_esc(json.dumps(preset, indent=1))}</pre>",
+        f"<script>{_SCRIPT}</script>",
+        "</body></html>",
+    ]
+    return "\n".join(parts)
+
+
+def write_report(
+    path: str | os.PathLike[str], results: dict[str, Any], base: str | os.PathLike[str]
+) -> Path:
+    """Write the self-contained report to ``path`` (atomically) and return it."""
+    path = Path(path)
+    text = render_report(results, Path(base))
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
+    return path

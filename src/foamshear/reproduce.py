@@ -1,0 +1,1029 @@
+"""``foamshear reproduce``: the paper's simulations, analysis, figures and report, end to end.
+
+Pipeline (`reproduce`)::
+
+    preset ─▶ sweep spec ─▶ packings (made once, stored) ─▶ run_sweep (oscillatory + steady runs)
+           ─▶ per (φ, b*) series: TotalPhase → PhaseCrossover (ω_p, n); VelocityProfile →
+              ProfileShape (ω_d, ω_nl); FlowCurve (γ̇_c, ω_c = 2πγ̇_c); ω_d/ω_c, ω_p/ω_c
+           ─▶ comparison with SPEC §6 ─▶ figures 2–6, 11–13 ─▶ results.json ─▶ report.html
+
+Presets (`PRESETS`):
+
+* ``full`` — the paper's sizes: N_t = 1280, 5 + 15 cycles, ω from 10⁻³ to 0.4 (4 per decade, and
+  denser between 0.008 and 0.04, around the paper's ω_p and ω_d), b* ∈ [0.1, 3] at φ = 0.86 and
+  φ ∈ [0.85, 0.90] at b* = 2, a flow curve for every (φ, b*).
+* ``quick`` (default) — the same protocol on a smaller system (N_t = 320, so L_y is half the
+  paper's), fewer frequencies and cycles, shorter flow curves; minutes on two cores.  Quantities
+  that depend on L_y (ω_d, ω_nl) are not expected to match the paper's at this size.
+* ``test`` — a few seconds, for the test suite (N_t = 160, 4 frequencies, 1 + 2 cycles).
+
+Nothing is tuned toward the paper: every measured number comes from the runs by the fixed rules
+of `foamshear.analysis`; the paper's values (`PAPER`) are only the reference column of the
+comparison, and a miss is reported as a miss.
+
+Uncertainties: ω_p and n from the covariance of the `PhaseCrossover` fit (scaled by χ²_red); ω_d
+and γ̇_c are located between two sampled values (frequencies, shear rates), so their uncertainty is
+the half-width of that bracket (the resolution of the grid); ratios combine relative errors in
+quadrature.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import socket
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from foamshear import __version__
+from foamshear.store import Store, write_json
+from foamshear.sweep import (
+    Executor,
+    StatePoint,
+    SweepResult,
+    SweepSpec,
+    expand,
+    make_packing_task,
+    run_sweep,
+)
+
+__all__ = [
+    "PAPER",
+    "PRESETS",
+    "Preset",
+    "estimate_steps",
+    "reproduce",
+]
+
+Log = Callable[[str], None]
+
+
+# ------------------------------------------------------------------------------------------------
+# Presets
+# ------------------------------------------------------------------------------------------------
+def _grid(*parts: Sequence[float]) -> tuple[float, ...]:
+    """Sorted union of frequency lists, rounded to 4 significant digits."""
+    vals = sorted({float(f"{v:.4g}") for part in parts for v in part})
+    return tuple(vals)
+
+
+def _per_decade(lo: float, hi: float, per_decade: float) -> list[float]:
+    n = math.ceil(math.log10(hi / lo) * per_decade) + 1
+    return [float(v) for v in np.geomspace(lo, hi, n)]
+
+
+@dataclass(frozen=True)
+class Preset:
+    """Sizes and analysis settings of one reproduction.
+
+    Attributes
+    ----------
+    name, description : str
+    n_total : int
+        N_t (paper: 1280).
+    seed : int
+        Packing seed.
+    phi_ref, damping_ref : float
+        The reference state point (paper: φ = 0.86, b* = 2).
+    dampings : tuple of float
+        b* of the series at φ = ``phi_ref``.
+    phis : tuple of float
+        φ of the series at b* = ``damping_ref``.
+    omegas : tuple of float
+        Drive frequencies [1/τ] of every oscillatory series.
+    cycles, transient_cycles, n_phase : int
+        Measured cycles, cycles before measuring, samples per period.
+    amplitude : float
+        A [σ] (paper: 0.8).
+    shear_rates : tuple of float
+        γ̇ [1/τ] of every flow curve.
+    strain, min_time : float
+        Steady runs last max(strain/γ̇, min_time).
+    n_samples : int
+        Samples of a steady run.
+    flow_n_high : int
+        Highest-rate points that define the flow curve's power law (`FlowCurve`).
+    crossover_min_points : int
+        Least points per regime of the Δ(ω) fit (`PhaseCrossover`).
+    crossover_m : float or None
+        Fixed high-frequency exponent of Δ(ω) (1: the paper's slope-1 line); None fits it.
+    tau : float
+        Profile tolerance of ω_d, ω_nl (`ProfileShape`).
+    linear_omegas : tuple of float
+        Frequencies of the frequency-domain linear response (empty: not computed).
+    """
+
+    name: str
+    description: str
+    n_total: int
+    seed: int
+    phi_ref: float
+    damping_ref: float
+    dampings: tuple[float, ...]
+    phis: tuple[float, ...]
+    omegas: tuple[float, ...]
+    cycles: int
+    transient_cycles: int
+    n_phase: int
+    amplitude: float
+    shear_rates: tuple[float, ...]
+    strain: float
+    min_time: float
+    n_samples: int
+    flow_n_high: int = 4
+    crossover_min_points: int = 3
+    crossover_m: float | None = 1.0
+    tau: float = 0.05
+    linear_omegas: tuple[float, ...] = ()
+
+    def series(self) -> list[tuple[float, float]]:
+        """The (φ, b*) series: b* at φ_ref, then φ at b*_ref (the reference once)."""
+        out = [(self.phi_ref, b) for b in self.dampings]
+        out += [(p, self.damping_ref) for p in self.phis if (p, self.damping_ref) not in out]
+        return out
+
+    def sweep_spec(self) -> SweepSpec:
+        """The sweep of this preset: two grids (b* at φ_ref, φ at b*_ref), both protocols."""
+        raw: dict[str, Any] = {
+            "name": f"reproduce-{self.name}",
+            "description": self.description,
+            "n_total": self.n_total,
+            "seed": self.seed,
+            "oscillatory": {
+                "omega": list(self.omegas),
+                "amplitude": self.amplitude,
+                "cycles": self.cycles,
+                "transient_cycles": self.transient_cycles,
+                "n_phase": self.n_phase,
+            },
+            "steady": {
+                "shear_rate": list(self.shear_rates),
+                "strain": self.strain,
+                "min_time": self.min_time,
+                "n_samples": self.n_samples,
+            },
+            "grid": [
+                {"phi": self.phi_ref, "damping": list(self.dampings)},
+                {"phi": list(self.phis), "damping": self.damping_ref},
+            ],
+        }
+        return SweepSpec.from_dict(raw)
+
+    def summary_lines(self) -> list[str]:
+        """What the preset runs, for printing at the start."""
+        w, g = self.omegas, self.shear_rates
+        return [
+            f"preset {self.name!r}: {self.description}",
+            f"  N_t = {self.n_total} (paper 1280), seed {self.seed}, A = {self.amplitude} sigma",
+            f"  {self.transient_cycles} + {self.cycles} cycles (paper 5 + 15), "
+            f"{self.n_phase} samples per period",
+            f"  {len(w)} frequencies omega = {w[0]:g} ... {w[-1]:g} 1/tau",
+            f"  b* = {', '.join(f'{b:g}' for b in self.dampings)} at phi = {self.phi_ref:g}; "
+            f"phi = {', '.join(f'{p:g}' for p in self.phis)} at b* = {self.damping_ref:g}",
+            f"  flow curves: {len(g)} shear rates {g[0]:g} ... {g[-1]:g} 1/tau, runs of "
+            f"max(strain {self.strain:g} / rate, {self.min_time:g} tau)",
+        ]
+
+
+PRESETS: dict[str, Preset] = {
+    "test": Preset(
+        name="test",
+        description="a few seconds, for the test suite (tiny system, not a reproduction)",
+        n_total=160,
+        seed=0,
+        phi_ref=0.86,
+        damping_ref=2.0,
+        dampings=(1.0, 2.0),
+        phis=(0.86, 0.9),
+        omegas=(0.02, 0.05, 0.1, 0.2),
+        cycles=2,
+        transient_cycles=1,
+        n_phase=32,
+        amplitude=0.8,
+        shear_rates=(0.002, 0.01, 0.03, 0.1),
+        strain=1.0,
+        min_time=200.0,
+        n_samples=100,
+        flow_n_high=2,
+        crossover_min_points=2,
+        linear_omegas=tuple(float(v) for v in np.geomspace(1e-3, 1.0, 10)),
+    ),
+    "quick": Preset(
+        name="quick",
+        description="the paper's protocol on a smaller system (N_t = 320), minutes on two cores",
+        n_total=320,
+        seed=0,
+        phi_ref=0.86,
+        damping_ref=2.0,
+        dampings=(0.5, 1.0, 2.0, 3.0),
+        phis=(0.86, 0.88, 0.9),
+        omegas=_grid(_per_decade(2e-3, 0.4, 4), (0.012, 0.025, 0.05)),
+        cycles=4,
+        transient_cycles=2,
+        n_phase=64,
+        amplitude=0.8,
+        shear_rates=(3e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1),
+        strain=1.0,
+        min_time=300.0,
+        n_samples=400,
+        linear_omegas=tuple(float(v) for v in np.geomspace(1e-4, 1.0, 33)),
+    ),
+    "full": Preset(
+        name="full",
+        description="the paper's sizes (N_t = 1280, 5 + 15 cycles)",
+        n_total=1280,
+        seed=0,
+        phi_ref=0.86,
+        damping_ref=2.0,
+        dampings=(0.1, 0.5, 1.0, 1.5, 2.0, 3.0),
+        phis=(0.85, 0.86, 0.87, 0.88, 0.89, 0.9),
+        omegas=_grid(_per_decade(1e-3, 0.4, 4), _per_decade(8e-3, 0.04, 10)),
+        cycles=15,
+        transient_cycles=5,
+        n_phase=64,
+        amplitude=0.8,
+        shear_rates=tuple(float(f"{v:.3g}") for v in _per_decade(2e-5, 0.1, 3)),
+        strain=1.0,
+        min_time=300.0,
+        n_samples=400,
+        linear_omegas=tuple(float(v) for v in np.geomspace(1e-4, 1.0, 41)),
+    ),
+}
+
+
+# ------------------------------------------------------------------------------------------------
+# The paper's reference values (SPEC §6): the comparison column, never a result
+# ------------------------------------------------------------------------------------------------
+#: Each entry: the quantity, the paper's value as text, and the interval it stands for
+#: ("≈ x" without an error: [x, x]; "a–b": [a, b]; "x ± e": [x − e, x + e]).
+PAPER: dict[str, dict[str, Any]] = {
+    "omega_d": {"text": "≈ 0.02", "interval": (0.02, 0.02)},
+    "omega_p": {"text": "≈ 0.015", "interval": (0.015, 0.015)},
+    "n": {"text": "2.8 ± 0.3", "interval": (2.5, 3.1)},
+    "gamma_dot_c": {"text": "≈ 1–2 × 10⁻⁴", "interval": (1e-4, 2e-4)},
+}
+
+
+# ------------------------------------------------------------------------------------------------
+# Step estimates (planning)
+# ------------------------------------------------------------------------------------------------
+def estimate_steps(point: StatePoint, dt_max: float) -> int:
+    """Engine steps of a point, as `simulate_oscillatory` / `simulate_steady` will take them.
+
+    Oscillatory: (cycles + transient_cycles) · n_phase · ⌈T/(n_phase dt)⌉ with T = 2π/ω; steady:
+    n_samples · ⌈t_end/(n_samples dt)⌉ with t_end = max(strain/γ̇, min_time).
+    """
+    run = point.run
+    if point.protocol == "oscillatory":
+        period = 2 * math.pi / run.omega  # type: ignore[union-attr]
+        per_sample = max(1, math.ceil(period / (run.n_phase * dt_max)))  # type: ignore[union-attr]
+        return (run.cycles + run.transient_cycles) * run.n_phase * per_sample  # type: ignore[union-attr]
+    t_end = max(run.strain / run.shear_rate, run.min_time)  # type: ignore[union-attr]
+    per_sample = max(1, math.ceil(t_end / (run.n_samples * dt_max)))  # type: ignore[union-attr]
+    return int(run.n_samples * per_sample)  # type: ignore[union-attr]
+
+
+def _default_dt(packing: Any, point: StatePoint) -> float:
+    """The engine's default step for this packing and damping (0.8 × the stability limit)."""
+    from foamshear.integrators import network_rates, stable_dt
+    from foamshear.simulation import DT_SAFETY
+
+    if point.run.dt is not None:
+        return float(point.run.dt)
+    lam_k, lam_b = network_rates(
+        np.asarray(packing.positions),
+        np.asarray(packing.diameters),
+        np.asarray(packing.roles),
+        packing.lx,
+        point.run.damping,
+        point.run.mass,
+    )
+    return DT_SAFETY * stable_dt(point.run.integrator, lam_k, lam_b)
+
+
+def _plan(store: Store, points: list[StatePoint], log: Log) -> dict[str, Any]:
+    """Make the packings (in this process), then count the engine steps of every point."""
+    from foamshear.packing import Packing
+
+    t0 = time.perf_counter()
+    made = {}
+    for p in points:
+        if p.packing_key not in made:
+            made[p.packing_key] = make_packing_task(str(store.root), p.packing.model_dump())
+    dts: dict[tuple[str, float], float] = {}
+    steps = {"oscillatory": 0, "steady": 0}
+    todo_steps = {"oscillatory": 0, "steady": 0}
+    for p in points:
+        if store.status(p.packing_key, "packings") != "complete":
+            continue
+        k = (p.packing_key, p.run.damping)
+        if k not in dts:
+            pk = Packing.load(store.packing_dir(p.packing_key) / "packing.gsd")
+            dts[k] = _default_dt(pk, p)
+        s = estimate_steps(p, dts[k])
+        steps[p.protocol] += s
+        if store.status(p.key) != "complete":
+            todo_steps[p.protocol] += s
+    failed = [r for r in made.values() if r["status"] == "failed"]
+    for r in failed:
+        log(f"packing {r['key']} failed: {r['error']}")
+    return {
+        "packings": len(made),
+        "packings_failed": len(failed),
+        "packing_time_s": time.perf_counter() - t0,
+        "steps": steps,
+        "steps_to_run": todo_steps,
+    }
+
+
+def _measure_throughput(store: Store, point: StatePoint) -> float:
+    """Engine steps/s on this machine (one core) on the reference packing (a short run)."""
+    from foamshear.packing import Packing
+    from foamshear.simulation import simulate_oscillatory
+
+    if store.status(point.packing_key, "packings") != "complete":
+        return math.nan
+    pk = Packing.load(store.packing_dir(point.packing_key) / "packing.gsd")
+    rate = math.nan
+    for _ in range(2):  # the first call may load the compiled kernels
+        run = simulate_oscillatory(
+            pk,
+            omega=0.2,
+            damping=point.run.damping,
+            cycles=1,
+            transient_cycles=0,
+            n_phase=16,
+            count_t1=False,
+        )
+        a = run.dataset.attrs
+        rate = a["steps"] / a["wall_time_s"] if a["wall_time_s"] > 0 else math.nan
+    return float(rate)
+
+
+# ------------------------------------------------------------------------------------------------
+# Analysis of the series
+# ------------------------------------------------------------------------------------------------
+def _bracket(omega: np.ndarray, dev: np.ndarray, tau: float) -> tuple[float, float]:
+    """The two sampled values between which ``dev`` first exceeds ``tau`` (nan if none)."""
+    above = np.flatnonzero(dev > tau)
+    if above.size == 0 or above[0] == 0:
+        return math.nan, math.nan
+    i = int(above[0])
+    return float(omega[i - 1]), float(omega[i])
+
+
+def _half_width(lo: float, hi: float) -> float:
+    return 0.5 * (hi - lo) if math.isfinite(lo) and math.isfinite(hi) else math.nan
+
+
+def _ratio(w: float, w_err: float, c: float, c_err: float) -> tuple[float, float]:
+    """w/c and its error, relative errors in quadrature."""
+    if not (math.isfinite(w) and math.isfinite(c) and c > 0):
+        return math.nan, math.nan
+    r = w / c
+    rel = math.hypot(
+        w_err / w if math.isfinite(w_err) else math.nan,
+        c_err / c if math.isfinite(c_err) else math.nan,
+    )
+    return r, r * rel
+
+
+@dataclass
+class Series:
+    """The analysed results of one (φ, b*) series (oscillatory sweep in ω and a flow curve)."""
+
+    phi: float
+    damping: float
+    omega: list[float] = field(default_factory=list)
+    Delta: list[float] = field(default_factory=list)
+    Delta_err: list[float] = field(default_factory=list)
+    Delta_fit_err: list[float] = field(default_factory=list)
+    delta_bottom: list[float] = field(default_factory=list)
+    t1_events: list[int] = field(default_factory=list)
+    y_over_Ly: list[list[float]] = field(default_factory=list)
+    profile: list[list[float]] = field(default_factory=list)
+    profile_err: list[list[float]] = field(default_factory=list)
+    n_oscillatory_failed: int = 0
+    crossover: dict[str, Any] = field(default_factory=dict)
+    crossover_m_free: dict[str, Any] = field(default_factory=dict)
+    shape: dict[str, Any] = field(default_factory=dict)
+    flow: dict[str, Any] = field(default_factory=dict)
+    n_steady_failed: int = 0
+    ratios: dict[str, float] = field(default_factory=dict)
+    objects: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready (without the analysis objects)."""
+        d = asdict(self)
+        d.pop("objects")
+        return d
+
+
+def _analyse_series(
+    phi: float, damping: float, points: list[StatePoint], store: Store, preset: Preset
+) -> Series:
+    from foamshear.analysis import FlowCurve, PhaseCrossover, ProfileShape
+
+    s = Series(phi=phi, damping=damping)
+    osc = sorted(
+        (
+            p
+            for p in points
+            if p.protocol == "oscillatory" and p.packing.phi == phi and p.run.damping == damping
+        ),
+        key=lambda p: p.run.omega,  # type: ignore[union-attr]
+    )
+    for p in osc:
+        if store.status(p.key) != "complete":
+            s.n_oscillatory_failed += 1
+            continue
+        a = store.read_json(p.key, "analysis.json")
+        if "error" in a:
+            s.n_oscillatory_failed += 1
+            continue
+        tp, pr = a["total_phase"], a["profile"]
+        s.omega.append(float(p.run.omega))  # type: ignore[union-attr]
+        s.Delta.append(_f(tp["Delta"]))
+        s.Delta_err.append(_f(tp["Delta_err"]))
+        s.Delta_fit_err.append(_f(tp["Delta_fit_err"]))
+        s.delta_bottom.append(_f(tp["delta_bottom"]))
+        s.t1_events.append(int(a["t1_events"]))
+        s.y_over_Ly.append([_f(v) for v in pr["y_over_Ly"]])
+        s.profile.append([_f(v) for v in pr["profile"]])
+        s.profile_err.append([_f(v) for v in pr["profile_err"]])
+    w = np.asarray(s.omega)
+    # ω_p and n: Δ(ω), Δ > 0 points, unweighted log fit (errors from the scaled covariance)
+    for target, m, name in (
+        (s.crossover, preset.crossover_m, "crossover"),
+        (s.crossover_m_free, None, "crossover_m_free"),
+    ):
+        try:
+            pc = PhaseCrossover(m=m, min_points=preset.crossover_min_points).compute(w, s.Delta)
+            target.update(pc.to_dict())
+            target["status"] = "ok" if pc.bracketed else "not bracketed (extrapolated)"
+            s.objects[name] = pc
+        except ValueError as exc:
+            target.update({"status": f"not determined: {exc}", "omega_p": None, "n": None})
+    # ω_d, ω_nl: the normalised profiles
+    try:
+        ps = ProfileShape(tau=preset.tau).compute_arrays(w, s.y_over_Ly, s.profile)
+        s.shape.update(ps.to_dict())
+        lo, hi = _bracket(ps.omega, ps.max_below, preset.tau)
+        s.shape["omega_d_bracket"] = [lo, hi]
+        s.shape["omega_d_err"] = _half_width(lo, hi)
+        s.objects["shape"] = ps
+    except ValueError as exc:
+        s.shape.update({"omega_d": None, "omega_d_status": f"not determined: {exc}"})
+    # γ̇_c: the flow curve of this (φ, b*)
+    steady = [
+        p
+        for p in points
+        if p.protocol == "steady" and p.packing.phi == phi and p.run.damping == damping
+    ]
+    runs = []
+    for p in steady:
+        if store.status(p.key) != "complete":
+            s.n_steady_failed += 1
+            continue
+        runs.append(_load_run(store, p.key))
+    try:
+        fc = FlowCurve(n_high=preset.flow_n_high).compute(runs)
+        s.flow.update(fc.to_dict())
+        lo, hi = fc.gamma_dot_c_bracket
+        s.flow["gamma_dot_c_err"] = _half_width(lo, hi)
+        s.objects["flow"] = fc
+    except ValueError as exc:
+        s.flow.update(
+            {"gamma_dot_c": None, "omega_c": None, "gamma_dot_c_status": f"not determined: {exc}"}
+        )
+    c = _f(s.flow.get("gamma_dot_c"))
+    c_err = _f(s.flow.get("gamma_dot_c_err"))
+    wd, wd_err = _f(s.shape.get("omega_d")), _f(s.shape.get("omega_d_err"))
+    wp, wp_err = _f(s.crossover.get("omega_p")), _f(s.crossover.get("omega_p_err"))
+    rd, rd_err = _ratio(wd, wd_err, 2 * math.pi * c, 2 * math.pi * c_err)
+    rp, rp_err = _ratio(wp, wp_err, 2 * math.pi * c, 2 * math.pi * c_err)
+    s.ratios = {
+        "omega_d_over_omega_c": rd,
+        "omega_d_over_omega_c_err": rd_err,
+        "omega_p_over_omega_c": rp,
+        "omega_p_over_omega_c_err": rp_err,
+    }
+    return s
+
+
+def _load_run(store: Store, key: str) -> Any:
+    import xarray as xr
+
+    with xr.open_dataset(store.record_dir(key) / "run.nc", engine="h5netcdf") as ds:
+        return ds.load()
+
+
+def _f(v: Any) -> float:
+    """A float (None → nan)."""
+    return math.nan if v is None else float(v)
+
+
+# ------------------------------------------------------------------------------------------------
+# The comparison with SPEC §6
+# ------------------------------------------------------------------------------------------------
+def _overlap(value: float, err: float, lo: float, hi: float) -> str:
+    """ "yes" if [value ± err] meets [lo, hi], "no" if not, "not measured" for nan."""
+    if not math.isfinite(value):
+        return "not measured"
+    e = err if math.isfinite(err) else 0.0
+    return "yes" if value - e <= hi and value + e >= lo else "no"
+
+
+def _params_text(preset: Preset, phi: float, damping: float, what: str) -> str:
+    base = f"N_t={preset.n_total}, phi={phi:g}, b*={damping:g}"
+    if what == "oscillatory":
+        w = preset.omegas
+        return (
+            f"{base}, A={preset.amplitude:g}, {preset.transient_cycles}+{preset.cycles} "
+            f"cycles, {len(w)} omega in [{w[0]:g}, {w[-1]:g}]"
+        )
+    g = preset.shear_rates
+    return f"{base}, {len(g)} shear rates in [{g[0]:g}, {g[-1]:g}], strain {preset.strain:g}"
+
+
+def _comparison(preset: Preset, series: list[Series]) -> list[dict[str, Any]]:
+    """One row per number of SPEC §6: paper, measured ± error, parameters, agreement."""
+    from foamshear.experiment.calibration import ExperimentalRatios
+
+    ref = next(s for s in series if (s.phi, s.damping) == (preset.phi_ref, preset.damping_ref))
+    exp = ExperimentalRatios()
+    rows: list[dict[str, Any]] = []
+
+    def row(
+        quantity: str,
+        paper: str,
+        value: float,
+        err: float,
+        params: str,
+        agree: str,
+        note: str = "",
+        unit: str = "",
+    ) -> None:
+        rows.append(
+            {
+                "quantity": quantity,
+                "paper": paper,
+                "value": value,
+                "err": err,
+                "unit": unit,
+                "params": params,
+                "agree": agree,
+                "note": note,
+            }
+        )
+
+    osc_params = _params_text(preset, ref.phi, ref.damping, "oscillatory")
+    wd, wd_err = _f(ref.shape.get("omega_d")), _f(ref.shape.get("omega_d_err"))
+    row(
+        "simulation, phi = 0.86, b* = 2: omega_d",
+        PAPER["omega_d"]["text"],
+        wd,
+        wd_err,
+        osc_params + f", tau={preset.tau:g}",
+        _overlap(wd, wd_err, *PAPER["omega_d"]["interval"]),
+        note=str(ref.shape.get("omega_d_status", "")),
+        unit="1/tau",
+    )
+    wp, wp_err = _f(ref.crossover.get("omega_p")), _f(ref.crossover.get("omega_p_err"))
+    m_text = "m = 1 fixed" if preset.crossover_m is not None else "m fitted"
+    row(
+        "simulation, phi = 0.86, b* = 2: omega_p",
+        PAPER["omega_p"]["text"],
+        wp,
+        wp_err,
+        osc_params + f", {m_text}",
+        _overlap(wp, wp_err, *PAPER["omega_p"]["interval"]),
+        note=str(ref.crossover.get("status", "")),
+        unit="1/tau",
+    )
+    n, n_err = _f(ref.crossover.get("n")), _f(ref.crossover.get("n_err"))
+    row(
+        "simulation, low-omega exponent n",
+        PAPER["n"]["text"],
+        n,
+        n_err,
+        osc_params,
+        _overlap(n, n_err, *PAPER["n"]["interval"]),
+        note=str(ref.crossover.get("status", "")),
+    )
+    g, g_err = _f(ref.flow.get("gamma_dot_c")), _f(ref.flow.get("gamma_dot_c_err"))
+    row(
+        "simulation flow curve, phi = 0.86, b* = 2: gamma_dot_c",
+        PAPER["gamma_dot_c"]["text"],
+        g,
+        g_err,
+        _params_text(preset, ref.phi, ref.damping, "steady") + f", n_high={preset.flow_n_high}",
+        _overlap(g, g_err, *PAPER["gamma_dot_c"]["interval"]),
+        note=str(ref.flow.get("gamma_dot_c_status", "")),
+        unit="1/tau",
+    )
+    # experiments: compared through omega/omega_c (the paper's Fig. 13)
+    for which, name in (("d", "omega_d"), ("p", "omega_p")):
+        r_exp, e_exp = exp.ratio(which)
+        value = ref.ratios[f"{name}_over_omega_c"]
+        err = ref.ratios[f"{name}_over_omega_c_err"]
+        w_exp = exp.omega_d if which == "d" else exp.omega_p
+        w_err = exp.omega_d_err if which == "d" else exp.omega_p_err
+        extra = ", low-omega exponent >= 2" if which == "p" else ""
+        row(
+            f"experiment: {name} (as {name}/omega_c)",
+            f"{w_exp:g} ± {w_err:g} 1/s{extra} → {name}/omega_c = {r_exp:.3g} ± {e_exp:.2g}",
+            value,
+            err,
+            f"simulation phi = {ref.phi:g}, b* = {ref.damping:g}, omega_c = 2 pi "
+            f"gamma_dot_c; raft gamma_dot_c = {exp.shear_rate_c:g} 1/s",
+            _overlap(value, err, r_exp - e_exp, r_exp + e_exp),
+        )
+    row(
+        "experiment: low-omega exponent",
+        "n >= 2",
+        n,
+        n_err,
+        osc_params,
+        "not measured" if not math.isfinite(n) else ("yes" if n + _nz(n_err) >= 2 else "no"),
+    )
+    row(
+        "experiment: gamma_dot_c",
+        f"≈ {exp.shear_rate_c:g} 1/s",
+        math.nan,
+        math.nan,
+        "a raft flow curve (no raft data here)",
+        "n/a",
+        note="used as the experiments' omega_c = 2 pi gamma_dot_c",
+    )
+    # trends
+    b_series = sorted((s for s in series if s.phi == preset.phi_ref), key=lambda s: s.damping)
+    for name in ("omega_d", "omega_p"):
+        r = np.array([s.ratios[f"{name}_over_omega_c"] for s in b_series])
+        ok = np.isfinite(r) & (r > 0)
+        spread = float(r[ok].max() / r[ok].min()) if ok.sum() >= 2 else math.nan
+        row(
+            f"trend: {name}/omega_c against b* at phi = 0.86",
+            "weak dependence on b*",
+            spread,
+            math.nan,
+            f"b* = {', '.join(f'{s.damping:g}' for s in b_series)}; criterion: "
+            "max/min < 2 over the b* range",
+            "not measured" if not math.isfinite(spread) else ("yes" if spread < 2 else "no"),
+            note=f"{int(ok.sum())} of {len(r)} series with a value (value = max/min)",
+        )
+    p_series = sorted((s for s in series if s.damping == preset.damping_ref), key=lambda s: s.phi)
+    for name in ("omega_d", "omega_p"):
+        pts = [(s.phi, s.ratios[f"{name}_over_omega_c"]) for s in p_series if s.phi > 0.855]
+        pts = [(p, r) for p, r in pts if math.isfinite(r) and r > 0]
+        slope, slope_err = _log_slope(pts)
+        agree = (
+            "not measured"
+            if not math.isfinite(slope)
+            else ("yes" if slope - _nz(slope_err) > 0 else "no")
+        )
+        row(
+            f"trend: {name}/omega_c against phi at b* = 2",
+            "rises with phi (phi = 0.85 excepted)",
+            slope,
+            slope_err,
+            f"phi = {', '.join(f'{s.phi:g}' for s in p_series)}; value: d ln r/"
+            "d phi over phi >= 0.86, criterion: > 0 by more than its error",
+            agree,
+            note=f"{len(pts)} series with a value",
+        )
+    both = [(s, _f(s.shape.get("omega_d")), _f(s.crossover.get("omega_p"))) for s in series]
+    both = [(s, d, p) for s, d, p in both if math.isfinite(d) and math.isfinite(p)]
+    n_less = sum(p < d for _, d, p in both)
+    row(
+        "trend: omega_p < omega_d",
+        "omega_p < omega_d",
+        wp / wd if wd > 0 else math.nan,
+        math.nan,
+        "value: omega_p/omega_d at phi = 0.86, b* = 2; all series counted in the note",
+        "not measured" if not both else ("yes" if n_less == len(both) else "no"),
+        note=f"omega_p < omega_d in {n_less} of {len(both)} series",
+    )
+    close = [s for s in series if abs(s.phi - 0.86) < 0.005 and s.damping > math.sqrt(2)]
+    z_all = []
+    for s in close:
+        for which, name in (("d", "omega_d"), ("p", "omega_p")):
+            r_exp, e_exp = exp.ratio(which)
+            val, e = s.ratios[f"{name}_over_omega_c"], s.ratios[f"{name}_over_omega_c_err"]
+            z_all.append(
+                (val - r_exp) / math.hypot(_nz(e), e_exp) if math.isfinite(val) else math.nan
+            )
+    z = np.asarray(z_all, float)
+    row(
+        "trend: simulations and experiments agree for phi ≈ 0.86, b* > sqrt 2",
+        "agree within error",
+        float(np.nanmax(np.abs(z))) if np.isfinite(z).any() else math.nan,
+        math.nan,
+        f"b* = {', '.join(f'{s.damping:g}' for s in close)} at phi = 0.86; value: "
+        "largest |z| of omega_d/omega_c and omega_p/omega_c against the raft",
+        "not measured"
+        if not np.isfinite(z).any()
+        else ("yes" if np.all(np.isfinite(z)) and np.all(np.abs(z) <= 1) else "no"),
+        note=f"{int(np.isfinite(z).sum())} of {z.size} ratios measured",
+    )
+    return rows
+
+
+def _nz(v: float) -> float:
+    return v if math.isfinite(v) else 0.0
+
+
+def _log_slope(pts: list[tuple[float, float]]) -> tuple[float, float]:
+    """Slope of ln r against φ by least squares, and its standard error (nan if < 2 points)."""
+    if len(pts) < 2:
+        return math.nan, math.nan
+    x = np.array([p for p, _ in pts])
+    y = np.log([r for _, r in pts])
+    if len(pts) == 2:
+        return float((y[1] - y[0]) / (x[1] - x[0])), math.nan
+    coef, cov = np.polyfit(x, y, 1, cov=True)
+    return float(coef[0]), float(math.sqrt(cov[0, 0]))
+
+
+# ------------------------------------------------------------------------------------------------
+# Timings
+# ------------------------------------------------------------------------------------------------
+def _engine_timings(store: Store, points: list[StatePoint]) -> dict[str, Any]:
+    """Sum of the engine wall times and steps of the records, per protocol, and the throughput."""
+    out: dict[str, Any] = {}
+    for proto in ("oscillatory", "steady"):
+        wall = steps = bubble_steps = 0.0
+        n = 0
+        for p in points:
+            if p.protocol != proto or store.status(p.key) != "complete":
+                continue
+            prov = store.read_json(p.key, "provenance.json")
+            wall += float(prov["wall_time_s"])
+            steps += float(prov["steps"])
+            bubble_steps += float(prov["steps"]) * float(prov.get("n_interior", 0))
+            n += 1
+        out[proto] = {
+            "runs": n,
+            "engine_wall_s": wall,
+            "steps": steps,
+            "steps_per_s": steps / wall if wall > 0 else math.nan,
+            "bubble_steps_per_s": bubble_steps / wall if wall > 0 else math.nan,
+        }
+    wall = sum(v["engine_wall_s"] for v in out.values())
+    steps = sum(v["steps"] for v in out.values())
+    out["total"] = {
+        "runs": sum(v["runs"] for v in out.values()),
+        "engine_wall_s": wall,
+        "steps": steps,
+        "steps_per_s": steps / wall if wall > 0 else math.nan,
+    }
+    return out
+
+
+# ------------------------------------------------------------------------------------------------
+# The pipeline
+# ------------------------------------------------------------------------------------------------
+def reproduce(
+    preset: str | Preset = "quick",
+    out: str | os.PathLike[str] = "results/reproduce",
+    executor: Executor = "dask",
+    scheduler: str | None = None,
+    n_workers: int | None = None,
+    linear: bool = True,
+    log: Log | None = None,
+    progress: Callable[[int, int, dict[str, Any]], None] | None = None,
+) -> dict[str, Any]:
+    """Run (or resume) a reproduction and write its figures, ``results.json`` and ``report.html``.
+
+    Parameters
+    ----------
+    preset : {"quick", "full", "test"} or Preset
+    out : path
+        Output directory: ``store/`` (the sweep's records), ``figures/``, ``sweep.toml``,
+        ``sweep.nc``, ``results.json``, ``report.html``.
+    executor, scheduler, n_workers
+        As `foamshear.sweep.run_sweep`.
+    linear : bool
+        Add the frequency-domain linear response of the reference packing
+        (`foamshear.linear.linear_response_summary`) to figure 12 and the report, when available.
+    log : callable, optional
+        ``log(line)`` for progress messages (default: silent).
+    progress : callable, optional
+        Per-point progress of the sweep (`run_sweep`).
+
+    Returns
+    -------
+    dict
+        The content of ``results.json``.
+    """
+    from foamshear.report import write_report
+
+    t_start = time.perf_counter()
+    say = log or (lambda line: None)
+    if isinstance(preset, str):
+        if preset not in PRESETS:
+            raise ValueError(f"preset={preset!r} is not known; allowed: {', '.join(PRESETS)}")
+        preset = PRESETS[preset]
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    figures = out / "figures"
+    timings: dict[str, float] = {}
+    for line in preset.summary_lines():
+        say(line)
+    spec = preset.sweep_spec()
+    points = expand(spec)
+    (out / "sweep.toml").write_text(spec.to_toml())
+    store = Store(out / "store")
+    n_osc = sum(p.protocol == "oscillatory" for p in points)
+    say(
+        f"  {len(points)} runs ({n_osc} oscillatory, {len(points) - n_osc} steady) in "
+        f"{len(preset.series())} (phi, b*) series; store {store.root}"
+    )
+
+    plan = _plan(store, points, say)
+    timings["packings_s"] = plan["packing_time_s"]
+    ref_point = next(
+        p
+        for p in points
+        if p.protocol == "oscillatory"
+        and (p.packing.phi, p.run.damping) == (preset.phi_ref, preset.damping_ref)
+    )
+    rate = _measure_throughput(store, ref_point)
+    todo = plan["steps_to_run"]["oscillatory"] + plan["steps_to_run"]["steady"]
+    workers = n_workers or (1 if executor == "local" else len(os.sched_getaffinity(0)))
+    eta = todo / rate / workers if rate > 0 else math.nan
+    say(
+        f"  engine steps: {plan['steps']['oscillatory']:.3g} oscillatory + "
+        f"{plan['steps']['steady']:.3g} steady, {todo:.3g} still to run; measured "
+        f"{rate:,.0f} steps/s per core at N_t = {preset.n_total} -> about {eta / 60:.1f} min on "
+        f"{workers} worker(s)"
+    )
+
+    t0 = time.perf_counter()
+    from foamshear.theory.figures import make_theory_figures
+
+    theory_paths = make_theory_figures(figures)
+    timings["theory_figures_s"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    result: SweepResult = run_sweep(
+        points,
+        store,
+        executor=executor,
+        scheduler=scheduler,  # type: ignore[arg-type]
+        n_workers=n_workers,
+        progress=progress,
+    )
+    timings["sweep_s"] = time.perf_counter() - t0
+    for r in result.failed:
+        say(f"  failed {r['key']}: {r['error']}")
+    say(
+        f"  sweep: {len(result.completed)} computed, {len(result.skipped)} already complete, "
+        f"{len(result.failed)} failed in {timings['sweep_s']:.1f} s"
+    )
+
+    t0 = time.perf_counter()
+    ds = result.dataset()
+    tmp = out / "sweep.nc.tmp"
+    ds.to_netcdf(tmp, engine="h5netcdf")
+    os.replace(tmp, out / "sweep.nc")
+    series = [_analyse_series(phi, b, points, store, preset) for phi, b in preset.series()]
+    ref = next(s for s in series if (s.phi, s.damping) == (preset.phi_ref, preset.damping_ref))
+    comparison = _comparison(preset, series)
+    calibration = _calibration(series)
+    timings["analysis_s"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    linear_result = _linear_response(store, ref_point, preset) if linear else None
+    timings["linear_response_s"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    from foamshear.plotting.sweep import make_sweep_figures
+
+    sim_paths = make_sweep_figures(
+        figures, preset, series, ref, linear_result, calibration.get("object")
+    )
+    timings["figures_s"] = time.perf_counter() - t0
+
+    engine = _engine_timings(store, points)
+    timings["total_s"] = time.perf_counter() - t_start
+    results: dict[str, Any] = {
+        "preset": asdict(preset),
+        "foamshear_version": __version__,
+        "created": time.strftime("%Y-%m-%d %H:%M:%S"),
+        "host": socket.gethostname(),
+        "python": platform.python_version(),
+        "cores": len(os.sched_getaffinity(0)),
+        "executor": result.executor,
+        "n_workers": result.n_workers,
+        "points": len(points),
+        "computed_now": len(result.completed),
+        "skipped": len(result.skipped),
+        "failed": [
+            {
+                "key": r["key"],
+                "error": r["error"],
+                "label": next(p.label() for p in points if p.key == r["key"]),
+            }
+            for r in result.failed
+        ],
+        "plan": {k: v for k, v in plan.items() if k != "packing_time_s"},
+        "measured_steps_per_s_one_core": rate,
+        "series": [s.to_dict() for s in series],
+        "comparison": comparison,
+        "calibration": {k: v for k, v in calibration.items() if k != "object"},
+        "linear_response": linear_result
+        and {k: v for k, v in linear_result.items() if k not in ("omega", "Delta")},
+        "linear_response_curve": linear_result
+        and {"omega": linear_result["omega"], "Delta": linear_result["Delta"]},
+        "timings": timings,
+        "engine": engine,
+        "figures": [str(p.relative_to(out)) for p in (*theory_paths, *sim_paths)],
+    }
+    write_json(out / "results.json.tmp", results)
+    os.replace(out / "results.json.tmp", out / "results.json")
+    report = write_report(out / "report.html", results, out)
+    results["report"] = str(report)
+    say(
+        f"  engine: {engine['total']['steps']:.3g} steps in {engine['total']['engine_wall_s']:.1f}"
+        f" s of engine time ({engine['total']['steps_per_s']:,.0f} steps/s per core); "
+        f"reproduction {timings['total_s']:.1f} s wall"
+    )
+    say(f"  report: {report}")
+    return json.loads((out / "results.json").read_text()) | {"report": str(report)}
+
+
+def _calibration(series: list[Series]) -> dict[str, Any]:
+    """`foamshear.experiment.calibration.calibrate` of the series' ratios (if any is measured)."""
+    import pandas as pd
+
+    try:
+        from foamshear.experiment.calibration import calibrate
+    except ImportError as exc:  # pragma: no cover - the experiment package is part of foamshear
+        return {"status": f"not available: {exc}"}
+    table = pd.DataFrame([{"phi": s.phi, "damping": s.damping, **s.ratios} for s in series])
+    try:
+        cal = calibrate(table)
+    except ValueError as exc:
+        return {"status": f"not determined: {exc}"}
+    return {
+        "status": "ok",
+        **cal.to_dict(),
+        "object": cal,
+        "table": cal.table.to_dict(orient="records"),
+    }
+
+
+def _linear_response(store: Store, point: StatePoint, preset: Preset) -> dict[str, Any] | None:
+    """Frequency-domain Δ(ω), ω_p, n, ω_d of the reference packing (issue 5), if available."""
+    if not preset.linear_omegas:
+        return None
+    from foamshear.packing import Packing
+
+    t0 = time.perf_counter()
+    try:
+        from foamshear.linear import linear_response_summary
+
+        pk = Packing.load(store.packing_dir(point.packing_key) / "packing.gsd")
+        run = point.run
+        ds = linear_response_summary(
+            pk,
+            np.asarray(preset.linear_omegas),
+            damping=run.damping,
+            damping_law=run.damping_law,
+            amplitude=preset.amplitude,
+            bin_height=run.bin_height,
+            mass=run.mass,
+            tau=preset.tau,
+            models=(),
+        )
+    except Exception as exc:  # an add-on: its failure must not stop the reproduction
+        return {"status": f"failed: {type(exc).__name__}: {exc}", "omega": [], "Delta": []}
+    a = ds.attrs
+    return {
+        "status": "ok",
+        "label": "linear response (frequency domain, foamshear.linear), not a time-domain run",
+        "omega": [float(v) for v in ds["omega"].values],
+        "Delta": [_json_float(v) for v in ds["Delta"].values],
+        **{
+            k: _json_float(a[k])
+            for k in ("omega_p", "omega_p_err", "n", "n_err", "omega_d", "omega_nl")
+            if k in a
+        },
+        **{k: str(a[k]) for k in ("omega_p_status", "omega_d_status") if k in a},
+        "phi": point.packing.phi,
+        "damping": point.run.damping,
+        "wall_time_s": time.perf_counter() - t0,
+    }
+
+
+def _json_float(v: Any) -> float | None:
+    x = float(v)
+    return x if math.isfinite(x) else None
