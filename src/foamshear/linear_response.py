@@ -58,7 +58,7 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import scipy.sparse as sp
@@ -634,9 +634,11 @@ class LinearResponse:
         """`VelocityProfile` (normalised by the drive Aω) of ``omega[index]``."""
         return _velocity_profile(self.omega[index], self.ux[index], self.y, self.Ly, self.amplitude)
 
-    def phase_crossover(self, m: float | None = None, form: str = "smooth") -> PhaseCrossover:
+    def phase_crossover(
+        self, m: float | None = None, form: Literal["smooth", "sharp"] = "smooth"
+    ) -> PhaseCrossover:
         """`PhaseCrossover` (ω_p, n) fitted to Δ(ω) (points with Δ ≤ 0 are left out by it)."""
-        return PhaseCrossover(m=m, form=form).compute(self.omega, self.Delta)  # type: ignore[arg-type]
+        return PhaseCrossover(m=m, form=form).compute(self.omega, self.Delta)
 
     def profile_shape(self, tau: float = 0.05, reference: str = "linear") -> ProfileShape:
         """`ProfileShape` (ω_nl, ω_d) from the profiles at all ω.

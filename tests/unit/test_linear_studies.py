@@ -48,8 +48,9 @@ def test_amplitude_sweep_table_and_onsets(sweep):
     assert t["t1_events"].iloc[0] == 0
     # deviations grow with amplitude
     assert t["G_rel_diff"].iloc[-1] > t["G_rel_diff"].iloc[0]
-    assert set(sweep.onsets["criterion"]) == {"contacts", "t1", "harmonics", "phase", "modulus"}
-    for name in ("contacts", "t1", "harmonics", "phase", "modulus"):
+    names = {"contacts_any", "contacts", "t1", "harmonics", "phase", "modulus"}
+    assert set(sweep.onsets["criterion"]) == names
+    for name in names:
         value = sweep.onset(name)
         assert np.isnan(value) or 1e-4 <= value <= 0.3
     with pytest.raises(ValueError, match="criterion"):

@@ -29,7 +29,11 @@ SCALARS = (
     "Delta_td_cycle_spread",
     "Delta_lr",
     "Delta_diff",
+    "Delta_resolved",
     "delta_diff_max",
+    "delta_diff_max_all",
+    "n_bins_resolved",
+    "bottom_amplitude_lr",
     "profile_diff_max",
     "G_storage_td",
     "G_loss_td",
@@ -44,8 +48,15 @@ SCALARS = (
     "contacts_min",
     "contacts_max",
     "contacts_lost_max",
+    "contacts_gained_max",
     "wall_time_s",
 )
+
+#: A bin's time-domain phase counts as resolved when its cycle-to-cycle spread (or, with a single
+#: cycle, its least-squares error) is below this [rad].  Bins far from the driven wall at high ω
+#: move by a tiny fraction of A and their fitted phase is then noise (start-up transient, the
+#: time domain's own fluctuations); they are reported, not compared.
+RESOLVED = 0.1
 
 
 def wrap(x: NDArray[np.float64] | float) -> NDArray[np.float64]:
@@ -96,7 +107,11 @@ def measure_run(ds: xr.Dataset, lr: LinearResponse, index: int) -> dict[str, Any
         ``profile_td_err``, ``profile_lr`` (δ in rad, profiles normalised by Aω).
         ``delta_diff_max`` = max over bins of |wrap(δ_td − δ_lr)|;
         ``Delta_diff`` = wrap(Δ_td − Δ_lr); ``G_rel_diff`` = |G*_td − G*_lr|/|G*_lr|;
-        ``contacts_lost_max`` = static contacts minus the fewest seen in the measured cycles.
+        ``contacts_lost_max`` (``contacts_gained_max``) = how many fewer (more) contacts than the
+        static packing's the measured cycles saw at worst.  Phases are compared only where the
+        time domain resolves them (`RESOLVED`): ``delta_diff_max`` over the resolved bins
+        (``n_bins_resolved``), ``delta_diff_max_all`` over all; ``Delta_resolved`` = 1 when the
+        bottom and top bins both are; ``bottom_amplitude_lr`` = |Û(bottom bin)|/A.
     """
     omega = float(lr.omega[index])
     if not math.isclose(float(ds.attrs["omega"]), omega, rel_tol=1e-12):
@@ -104,6 +119,8 @@ def measure_run(ds: xr.Dataset, lr: LinearResponse, index: int) -> dict[str, Any
     if not np.allclose(ds["y"].values, lr.y):
         raise ValueError("the run and the linear response use different bins (bin_height)")
     lp = LocalPhase().compute(ds)
+    spread = np.where(np.isfinite(lp.delta_cycle_spread), lp.delta_cycle_spread, lp.delta_fit_err)
+    resolved = spread < RESOLVED
     tp = TotalPhase().compute(lp)
     vp = VelocityProfile().compute(ds)
     mod = Moduli().compute(ds)
@@ -112,13 +129,19 @@ def measure_run(ds: xr.Dataset, lr: LinearResponse, index: int) -> dict[str, Any
     delta_lr = lr.delta[index]
     n_contacts = ds["n_contacts"].values
     static = int(lr.dataset.attrs["n_contacts"])
+    diff = np.abs(wrap(lp.delta - delta_lr))
+    ib, it = int(np.argmin(lp.y)), int(np.argmax(lp.y))
     return {
         "Delta_td": tp.Delta,
         "Delta_td_fit_err": tp.Delta_fit_err,
         "Delta_td_cycle_spread": tp.Delta_cycle_spread,
         "Delta_lr": float(lr.Delta[index]),
         "Delta_diff": float(wrap(tp.Delta - float(lr.Delta[index]))),
-        "delta_diff_max": float(np.max(np.abs(wrap(lp.delta - delta_lr)))),
+        "Delta_resolved": int(resolved[ib] and resolved[it]),
+        "delta_diff_max": float(np.max(diff[resolved])) if resolved.any() else math.nan,
+        "delta_diff_max_all": float(np.max(diff)),
+        "n_bins_resolved": int(np.count_nonzero(resolved)),
+        "bottom_amplitude_lr": float(abs(lr.ux[index][ib]) / lr.amplitude),
         "profile_diff_max": float(np.max(np.abs(vp.profile - lr.profile[index]))),
         "G_storage_td": g_td.real,
         "G_loss_td": g_td.imag,
@@ -132,7 +155,8 @@ def measure_run(ds: xr.Dataset, lr: LinearResponse, index: int) -> dict[str, Any
         "contacts_static": static,
         "contacts_min": int(n_contacts.min()),
         "contacts_max": int(n_contacts.max()),
-        "contacts_lost_max": static - int(n_contacts.min()),
+        "contacts_lost_max": max(0, static - int(n_contacts.min())),
+        "contacts_gained_max": max(0, int(n_contacts.max()) - static),
         "wall_time_s": float(ds.attrs.get("wall_time_total_s", ds.attrs.get("wall_time_s", 0.0))),
         "delta_td": lp.delta,
         "delta_lr": delta_lr,

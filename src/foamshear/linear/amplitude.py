@@ -5,12 +5,16 @@ linear response (same analysis objects, `foamshear.linear._timedomain`).  Onsets
 sampled amplitude at which its criterion holds (the deviations interpolated linearly in log A
 between the bracketing amplitudes, as `foamshear.analysis.ProfileShape` does in log ω):
 
-* ``amplitude_contacts``: a static contact opens during the measured cycles (no interpolation);
-* ``amplitude_t1``: at least one T1 event in the measured cycles (``t1_events``; no interpolation);
-* ``amplitude_harmonics``: max(|W₃|, |W₅|)/|W₁| of the wall stress exceeds ``harmonic_threshold``;
-* ``amplitude_phase``: the phases drift from the linear response, max_y |δ_td − δ_lr| >
-  ``phase_tolerance`` (rad);
-* ``amplitude_modulus``: |G*_td − G*_lr|/|G*_lr| > ``modulus_tolerance``.
+* ``contacts_any``: a contact of the static packing opens, or a new one forms, during the
+  measured cycles (no interpolation; a barely jammed packing has pairs within 10⁻⁵σ of contact,
+  so this happens at tiny A);
+* ``contacts``: more than ``contact_fraction`` of the static contacts open or form
+  (interpolated);
+* ``t1``: at least one T1 event in the measured cycles (``t1_events``; no interpolation);
+* ``harmonics``: max(|W₃|, |W₅|)/|W₁| of the wall stress exceeds ``harmonic_threshold``;
+* ``phase``: the phases drift from the linear response, max_y |δ_td − δ_lr| > ``phase_tolerance``
+  (rad, over the bins the time domain resolves);
+* ``modulus``: |G*_td − G*_lr|/|G*_lr| > ``modulus_tolerance``.
 
 NaN with status "not reached" when no sampled amplitude meets a criterion, or "at the lowest
 amplitude" when the first one already does.
@@ -58,7 +62,8 @@ class AmplitudeSweep:
     onsets: pd.DataFrame
 
     def onset(self, criterion: str) -> float:
-        """Onset amplitude of one criterion ("contacts", "t1", "harmonics", "phase", "modulus")."""
+        """Onset amplitude [σ] of one criterion: "contacts_any", "contacts", "t1", "harmonics",
+        "phase" or "modulus" (module docstring)."""
         rows = self.onsets[self.onsets["criterion"] == criterion]
         if rows.empty:
             allowed = ", ".join(self.onsets["criterion"])
@@ -99,6 +104,7 @@ def amplitude_sweep(
     harmonic_threshold: float = 0.05,
     phase_tolerance: float = 0.05,
     modulus_tolerance: float = 0.05,
+    contact_fraction: float = 0.01,
     progress: ProgressCallback | None = None,
 ) -> AmplitudeSweep:
     """Time-domain runs at one ω over a range of amplitudes, against the linear response.
@@ -126,6 +132,8 @@ def amplitude_sweep(
         Bound on max_y |δ_td − δ_lr| [rad].
     modulus_tolerance : float
         Bound on |G*_td − G*_lr|/|G*_lr|.
+    contact_fraction : float
+        Fraction of the static contacts that must open or form for the ``contacts`` onset.
     progress : callable, optional
         ``progress(done, total)`` after each run.
 
@@ -143,6 +151,7 @@ def amplitude_sweep(
         ("harmonic_threshold", harmonic_threshold),
         ("phase_tolerance", phase_tolerance),
         ("modulus_tolerance", modulus_tolerance),
+        ("contact_fraction", contact_fraction),
     ):
         if not (math.isfinite(float(value)) and float(value) > 0):
             raise ValueError(f"{name}={value!r} must be a finite number > 0")
@@ -164,8 +173,11 @@ def amplitude_sweep(
             progress(k + 1, amps.size)
     table = pd.DataFrame(rows)
     harm = np.maximum(table["ratio3"].to_numpy(), table["ratio5"].to_numpy())
+    changed = (table["contacts_lost_max"] + table["contacts_gained_max"]).to_numpy(dtype=float)
+    static = float(lr.dataset.attrs["n_contacts"])
     criteria = [
-        ("contacts", 0.5, table["contacts_lost_max"].to_numpy(dtype=float), False),
+        ("contacts_any", 0.5, changed, False),
+        ("contacts", float(contact_fraction), changed / static, True),
         ("t1", 0.5, table["t1_events"].to_numpy(dtype=float), False),
         ("harmonics", float(harmonic_threshold), harm, True),
         ("phase", float(phase_tolerance), table["delta_diff_max"].to_numpy(), True),

@@ -159,10 +159,14 @@ def agreement_table(comparison: xr.Dataset, per_omega: bool = False) -> pd.DataF
     Returns
     -------
     pandas.DataFrame
-        Per amplitude: ``max_abs_Delta_diff`` and ``rms_Delta_diff`` (rad) over ω,
-        ``max_abs_delta_diff`` (rad, over ω and bins), ``max_profile_diff`` (normalised units),
+        Per amplitude: ``max_abs_Delta_diff`` and ``rms_Delta_diff`` (rad) over the
+        ``n_omega_resolved`` frequencies at which the time domain resolves Δ (both end bins'
+        phases stable from cycle to cycle, `foamshear.linear._timedomain.RESOLVED`),
+        ``max_abs_Delta_diff_all`` over every ω, ``max_abs_delta_diff`` (rad, over ω and the
+        resolved bins), ``max_profile_diff`` (normalised units),
         ``max_G_rel_diff``, ``max_harmonic_ratio`` (|W₃|/|W₁| or |W₅|/|W₁|, whichever larger),
         ``t1_events`` (sum over the measured cycles of all runs), ``max_contacts_lost``,
+        ``max_contacts_gained``,
         ``median_Delta_cycle_spread`` (the time domain's own cycle-to-cycle noise, rad).
     """
     if per_omega:
@@ -172,13 +176,16 @@ def agreement_table(comparison: xr.Dataset, per_omega: bool = False) -> pd.DataF
     rows = []
     for A in comparison["amplitude"].values:
         c = comparison.sel(amplitude=A)
-        dd = _finite(np.abs(c["Delta_diff"].values))
+        ok = c["Delta_resolved"].values == 1
+        dd = _finite(np.abs(c["Delta_diff"].values[ok]))
         spread = _finite(c["Delta_td_cycle_spread"].values)
         rows.append(
             {
                 "amplitude": float(A),
                 "n_omega": int(c["omega"].size),
+                "n_omega_resolved": int(np.count_nonzero(ok)),
                 "max_abs_Delta_diff": _max(dd),
+                "max_abs_Delta_diff_all": _max(np.abs(c["Delta_diff"].values)),
                 "rms_Delta_diff": float(np.sqrt(np.mean(dd**2))) if dd.size else float("nan"),
                 "max_abs_delta_diff": _max(c["delta_diff_max"].values),
                 "max_profile_diff": _max(c["profile_diff_max"].values),
@@ -186,6 +193,7 @@ def agreement_table(comparison: xr.Dataset, per_omega: bool = False) -> pd.DataF
                 "max_harmonic_ratio": _max(np.maximum(c["ratio3"].values, c["ratio5"].values)),
                 "t1_events": int(np.sum(_finite(c["t1_events"].values))),
                 "max_contacts_lost": int(_max(c["contacts_lost_max"].values)),
+                "max_contacts_gained": int(_max(c["contacts_gained_max"].values)),
                 "median_Delta_cycle_spread": float(np.median(spread))
                 if spread.size
                 else float("nan"),

@@ -147,7 +147,11 @@ def plot_delta_comparison(
     ax: Axes | None = None,
 ) -> Axes:
     """Δ(ω): time-domain runs (markers, one per amplitude, error bar = cycle spread) over the
-    linear response (line; the dense ``response`` if given, else its values at the runs' ω)."""
+    linear response (line; the dense ``response`` if given, else its values at the runs' ω).
+
+    Crosses: frequencies where the time domain does not resolve the bottom bin's phase (its
+    amplitude is a tiny fraction of A, ``Delta_resolved`` = 0).
+    """
     ax = _axes(ax)
     if response is not None:
         ax.plot(response.omega, response.Delta, "-", color="0.2", lw=1.1, label="linear response")
@@ -156,11 +160,18 @@ def plot_delta_comparison(
         ax.plot(comparison["omega"], comparison["Delta_lr"].isel(amplitude=0), "-", color="0.2",
                 lw=1.1, label="linear response")  # fmt: skip
         ref = comparison["Delta_lr"].values
+    unresolved = False
     for n, A in enumerate(comparison["amplitude"].values):
         c = comparison.sel(amplitude=A)
-        ax.errorbar(c["omega"], c["Delta_td"], yerr=c["Delta_td_cycle_spread"],
-                    fmt=MARKERS[n % len(MARKERS)], mfc="none", capsize=1.5,
-                    label=f"time domain, A = {A:g}σ")  # fmt: skip
+        ok = c["Delta_resolved"].values == 1
+        w, d, e = c["omega"].values, c["Delta_td"].values, c["Delta_td_cycle_spread"].values
+        line = ax.errorbar(w[ok], d[ok], yerr=e[ok], fmt=MARKERS[n % len(MARKERS)], mfc="none",
+                           capsize=1.5, label=f"time domain, A = {A:g}σ")  # fmt: skip
+        if np.any(~ok):
+            unresolved = True
+            ax.plot(w[~ok], d[~ok], "x", color=line[0].get_color(), ms=4)
+    if unresolved:
+        ax.plot([], [], "x", color="0.4", label="bottom bin unresolved (noise)")
     allv = np.concatenate([np.ravel(ref), comparison["Delta_td"].values.ravel()])
     ax.set_xscale("log")
     ax.set_yscale("symlog", linthresh=_symlog_threshold(allv))
@@ -228,9 +239,11 @@ def plot_amplitude_sweep(sweep: AmplitudeSweep, axes: Any = None) -> Any:
 
     a0, a1, a2, a3 = axes.flat
     a0.plot(A, t["contacts_lost_max"], "o-", mfc="none", label="contacts lost (max)")
+    a0.plot(A, t["contacts_gained_max"], "^-", mfc="none", label="contacts formed (max)")
     a0.plot(A, t["t1_events"], "s-", mfc="none", label="T1 events (measured cycles)")
     mark(a0, "t1")
     a0.set_ylabel("count")
+    a0.set_yscale("symlog", linthresh=1.0)
     a1.plot(A, np.maximum(t["ratio3"], 1e-12), "o-", mfc="none", label=r"$|W_3|/|W_1|$")
     a1.plot(A, np.maximum(t["ratio5"], 1e-12), "s-", mfc="none", label=r"$|W_5|/|W_1|$")
     a1.axhline(float(ons["harmonics"]["threshold"]), color="0.5", lw=0.8, ls="--")
