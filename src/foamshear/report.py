@@ -24,10 +24,11 @@ from typing import Any
 __all__ = ["format_value", "render_report", "write_report"]
 
 _CSS = """
-body { font-family: "DejaVu Serif", Georgia, serif; max-width: 1100px; margin: 2em auto;
+body { font-family: "DejaVu Serif", Georgia, serif; max-width: 1200px; margin: 2em auto;
        padding: 0 1em; color: #111; line-height: 1.4; }
 h1 { font-size: 1.6em; } h2 { font-size: 1.25em; margin-top: 2em; border-bottom: 1px solid #ccc; }
-table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.88em; }
+table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.85em; }
+table.series { font-size: 0.78em; }
 th, td { border: 1px solid #bbb; padding: 0.25em 0.5em; vertical-align: top; text-align: left; }
 th { background: #f0f0f0; }
 td.num { text-align: right; font-family: "DejaVu Sans Mono", monospace; white-space: nowrap; }
@@ -111,6 +112,10 @@ def _table(header: Sequence[str], rows: Iterable[Sequence[tuple[str, str]]], cls
     return "".join(out)
 
 
+def _note(text: str) -> str:
+    return f'<br><span class="note">{_esc(text)}</span>'
+
+
 def _agree_class(agree: str) -> str:
     return {"yes": "yes", "no": "no", "not measured": "missing"}.get(agree, "na")
 
@@ -130,7 +135,7 @@ def _comparison_table(rows: list[dict[str, Any]]) -> str:
                 (_esc(r["params"]), "note"),
                 (
                     _esc(agree)
-                    + (f'<br><span class="note">{_esc(r["note"])}</span>' if r.get("note") else ""),
+                    + (_note(r["note"]) if r.get("note") not in (None, "", "ok") else ""),
                     _agree_class(agree),
                 ),
             ]
@@ -274,7 +279,7 @@ def _linear(lr: dict[str, Any] | None) -> str:
     ]
     return (
         f"<p>{_esc(lr['label'])}, at φ = {format_value(lr['phi'])}, b* = "
-        f"{format_value(lr['damping'])}, {len(lr.get('omega', []))} frequencies, computed in "
+        f"{format_value(lr['damping'])}, {_esc(lr.get('n_omega', '?'))} frequencies, computed in "
         f"{format_value(lr['wall_time_s'])} s.  These numbers are not part of the reproduction "
         "(which is the time-domain runs above).</p>"
         + _table(["quantity (linear response)", "value (1/τ)", "status"], body, "linear")

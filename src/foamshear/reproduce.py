@@ -1010,6 +1010,7 @@ def _linear_response(store: Store, point: StatePoint, preset: Preset) -> dict[st
     return {
         "status": "ok",
         "label": "linear response (frequency domain, foamshear.linear), not a time-domain run",
+        "n_omega": int(ds["omega"].size),
         "omega": [float(v) for v in ds["omega"].values],
         "Delta": [_json_float(v) for v in ds["Delta"].values],
         **{

@@ -98,8 +98,12 @@ def test_json_is_strict_nan_becomes_null(tmp_path) -> None:
 
 def test_clean_tmp_removes_only_entries_of_dead_writers(tmp_path) -> None:
     store = Store(tmp_path)
-    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
-                          capture_output=True, text=True, check=True)  # fmt: skip
+    dead = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     host = socket.gethostname()
     stale = tmp_path / "tmp" / f"records-ab12-{host}-{int(dead.stdout)}-deadbeef"
     live = tmp_path / "tmp" / f"records-ab12-{host}-{os.getpid()}-cafecafe"

@@ -133,8 +133,9 @@ def done_sweep(tmp_path_factory):
     )
     root = tmp_path_factory.mktemp("sweep") / "store"
     seen: list[tuple[int, int, str]] = []
-    result = run_sweep(spec, root, executor="local",
-                       progress=lambda i, n, r: seen.append((i, n, r["status"])))  # fmt: skip
+    result = run_sweep(
+        spec, root, executor="local", progress=lambda i, n, r: seen.append((i, n, r["status"]))
+    )
     return spec, root, result, seen
 
 
@@ -195,8 +196,11 @@ def test_a_second_run_skips_complete_and_recomputes_a_corrupt_record(done_sweep)
     assert after[victim] > before[victim]
     assert all(after[k] == before[k] for k in before if k != victim)
     assert sweep_status(root, spec)["counts"] == {
-        "complete": 8, "failed": 0, "corrupt": 0, "missing": 0
-    }  # fmt: skip
+        "complete": 8,
+        "failed": 0,
+        "corrupt": 0,
+        "missing": 0,
+    }
 
 
 def test_a_failing_point_is_recorded_with_its_error_and_the_others_complete(tmp_path) -> None:

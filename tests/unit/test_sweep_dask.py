@@ -21,8 +21,13 @@ def test_dask_local_cluster_runs_the_points_and_reports_the_failing_one(tmp_path
         }
     )
     seen = []
-    result = run_sweep(spec, tmp_path / "s", executor="dask", n_workers=2,
-                       progress=lambda i, n, r: seen.append((i, n)))  # fmt: skip
+    result = run_sweep(
+        spec,
+        tmp_path / "s",
+        executor="dask",
+        n_workers=2,
+        progress=lambda i, n, r: seen.append((i, n)),
+    )
     assert result.executor == "dask" and result.n_workers == 2
     assert seen == [(1, 4), (2, 4), (3, 4), (4, 4)]
     assert len(result.completed) == 3 and len(result.failed) == 1

@@ -49,8 +49,12 @@ def test_killed_sweep_resumes_without_corrupt_duplicated_or_recomputed_records(t
     keys = [p.key for p in points]
     root = tmp_path / "store"
     env = {**os.environ, "PYTHONWARNINGS": "error"}
-    proc = subprocess.Popen([sys.executable, "-c", SCRIPT, str(spec_path), str(root)], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
+    proc = subprocess.Popen(
+        [sys.executable, "-c", SCRIPT, str(spec_path), str(root)],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
     try:
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline:

@@ -1,0 +1,128 @@
+"""The HTML report on hand-made results: self-contained, escaped, misses shown as misses."""
+
+from __future__ import annotations
+
+import base64
+import math
+import re
+from dataclasses import asdict
+
+import matplotlib.pyplot as plt
+
+from foamshear.report import format_value, render_report, write_report
+from foamshear.reproduce import PRESETS
+
+
+def _results(figure: str) -> dict:
+    preset = asdict(PRESETS["test"])
+    series = {
+        "phi": 0.86,
+        "damping": 2.0,
+        "omega": [0.1, 0.2],
+        "Delta": [0.1, 0.3],
+        "t1_events": [0, 0],
+        "n_oscillatory_failed": 0,
+        "crossover": {"omega_p": 0.05, "omega_p_err": 0.01, "n": 2.5, "n_err": 0.2, "status": "ok"},
+        "crossover_m_free": {},
+        "shape": {"omega_d": None, "omega_d_status": "not reached", "tau_table": []},
+        "flow": {
+            "gamma_dot_c": 1e-3,
+            "gamma_dot_c_err": 5e-4,
+            "gamma_dot_c_status": "ok",
+            "n_high_table": [],
+        },
+        "ratios": {
+            "omega_d_over_omega_c": None,
+            "omega_d_over_omega_c_err": None,
+            "omega_p_over_omega_c": 7.9,
+            "omega_p_over_omega_c_err": 4.0,
+        },
+    }
+    row = {
+        "quantity": "",
+        "paper": "",
+        "value": None,
+        "err": None,
+        "unit": "",
+        "params": "",
+        "agree": "",
+        "note": "",
+    }
+    return {
+        "preset": preset,
+        "foamshear_version": "0.1.0",
+        "created": "today",
+        "host": "here",
+        "python": "3.11",
+        "cores": 2,
+        "executor": "local",
+        "n_workers": 1,
+        "computed_now": 2,
+        "skipped": 0,
+        "failed": [{"key": "ab", "label": "oscillatory phi=0.86", "error": "ValueError: <bad>"}],
+        "measured_steps_per_s_one_core": 1e5,
+        "series": [series],
+        "comparison": [
+            {
+                **row,
+                "quantity": "omega_p <script>alert(1)</script>",
+                "paper": "≈ 0.015",
+                "value": 0.05,
+                "err": 0.01,
+                "unit": "1/tau",
+                "agree": "no",
+            },
+            {
+                **row,
+                "quantity": "omega_d",
+                "paper": "≈ 0.02",
+                "agree": "not measured",
+                "note": "not reached",
+            },
+            {
+                **row,
+                "quantity": "n",
+                "paper": "2.8 ± 0.3",
+                "value": 2.9,
+                "err": 0.2,
+                "agree": "yes",
+            },
+        ],
+        "calibration": {"status": "not determined: no ratio"},
+        "linear_response": None,
+        "timings": {"sweep_s": 1.0, "total_s": 2.0},
+        "engine": {
+            k: {"runs": 1, "engine_wall_s": 1.0, "steps": 1e5, "steps_per_s": 1e5}
+            for k in ("oscillatory", "steady", "total")
+        },
+        "figures": [figure],
+    }
+
+
+def test_format_value() -> None:
+    assert format_value(0.012345, 0.0021) == "0.0123 ± 0.0021"
+    assert format_value(None) == "—" and format_value(math.nan, 1.0) == "—"
+    assert format_value(2.0, math.nan) == "2" and format_value(3.0, 0.0) == "3"
+
+
+def test_report_is_self_contained_escaped_and_shows_misses(tmp_path) -> None:
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [0, 1])
+    (tmp_path / "figures").mkdir()
+    fig.savefig(tmp_path / "figures" / "fig12_total_phase.png")
+    plt.close(fig)
+    results = _results("figures/fig12_total_phase.png")
+    path = write_report(tmp_path / "report.html", results, tmp_path)
+    text = path.read_text()
+    assert text == render_report(results, tmp_path)
+    assert "<script>alert(1)</script>" not in text and "&lt;script&gt;alert(1)" in text
+    assert "ValueError: &lt;bad&gt;" in text  # the failed point, escaped
+    assert '<td class="no">no' in text and '<td class="yes">yes' in text
+    assert '<td class="missing">not measured' in text and "— (not measured)" in text
+    assert "0.05 ± 0.01 1/tau" in text
+    assert "1 of 3 comparisons agree" in text
+    assert "This is not the paper&#x27;s system" in text or "This is not the paper's system" in text
+    images = re.findall(r'src="data:image/png;base64,([^"]+)"', text)
+    assert len(images) == 1 and base64.b64decode(images[0])[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not re.search(r"""(src|href)\s*=\s*["']?(https?:)?//""", text)
+    assert "Fig. 12" in text  # its caption
