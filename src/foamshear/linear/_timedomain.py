@@ -53,10 +53,13 @@ SCALARS = (
 )
 
 #: A bin's time-domain phase counts as resolved when its cycle-to-cycle spread (or, with a single
-#: cycle, its least-squares error) is below this [rad].  Bins far from the driven wall at high ω
-#: move by a tiny fraction of A and their fitted phase is then noise (start-up transient, the
-#: time domain's own fluctuations); they are reported, not compared.
+#: cycle, its least-squares error) is below this [rad] ...
 RESOLVED = 0.1
+#: ... and the bin moves by at least this fraction of A (in the linear response).  Bins far from
+#: the driven wall at high ω move by 10⁻⁴–10⁻⁷ A; a time-domain run cannot measure their phase
+#: (start-up transient, contacts flickering, harmonics from the driven side dominate), so they
+#: are reported but not compared.
+AMPLITUDE_FLOOR = 1e-3
 
 
 def wrap(x: NDArray[np.float64] | float) -> NDArray[np.float64]:
@@ -103,15 +106,16 @@ def measure_run(ds: xr.Dataset, lr: LinearResponse, index: int) -> dict[str, Any
     Returns
     -------
     dict
-        The `SCALARS` and the per-bin arrays ``delta_td``, ``delta_lr``, ``profile_td``,
+        The `SCALARS` and the per-bin arrays ``delta_td``, ``delta_td_spread``, ``resolved``
+        (1/0), ``delta_lr``, ``profile_td``,
         ``profile_td_err``, ``profile_lr`` (δ in rad, profiles normalised by Aω).
         ``delta_diff_max`` = max over bins of |wrap(δ_td − δ_lr)|;
         ``Delta_diff`` = wrap(Δ_td − Δ_lr); ``G_rel_diff`` = |G*_td − G*_lr|/|G*_lr|;
         ``contacts_lost_max`` (``contacts_gained_max``) = how many fewer (more) contacts than the
         static packing's the measured cycles saw at worst.  Phases are compared only where the
-        time domain resolves them (`RESOLVED`): ``delta_diff_max`` over the resolved bins
-        (``n_bins_resolved``), ``delta_diff_max_all`` over all; ``Delta_resolved`` = 1 when the
-        bottom and top bins both are; ``bottom_amplitude_lr`` = |Û(bottom bin)|/A.
+        time domain resolves them (`RESOLVED`, `AMPLITUDE_FLOOR`): ``delta_diff_max`` over the
+        resolved bins (``n_bins_resolved``), ``delta_diff_max_all`` over all; ``Delta_resolved``
+        = 1 when the bottom and top bins both are; ``bottom_amplitude_lr`` = |Û(bottom bin)|/A.
     """
     omega = float(lr.omega[index])
     if not math.isclose(float(ds.attrs["omega"]), omega, rel_tol=1e-12):
@@ -120,7 +124,8 @@ def measure_run(ds: xr.Dataset, lr: LinearResponse, index: int) -> dict[str, Any
         raise ValueError("the run and the linear response use different bins (bin_height)")
     lp = LocalPhase().compute(ds)
     spread = np.where(np.isfinite(lp.delta_cycle_spread), lp.delta_cycle_spread, lp.delta_fit_err)
-    resolved = spread < RESOLVED
+    moving = np.abs(lr.ux[index]) >= AMPLITUDE_FLOOR * lr.amplitude
+    resolved = (spread < RESOLVED) & moving
     tp = TotalPhase().compute(lp)
     vp = VelocityProfile().compute(ds)
     mod = Moduli().compute(ds)
@@ -159,6 +164,8 @@ def measure_run(ds: xr.Dataset, lr: LinearResponse, index: int) -> dict[str, Any
         "contacts_gained_max": max(0, int(n_contacts.max()) - static),
         "wall_time_s": float(ds.attrs.get("wall_time_total_s", ds.attrs.get("wall_time_s", 0.0))),
         "delta_td": lp.delta,
+        "delta_td_spread": spread,
+        "resolved": resolved.astype(float),
         "delta_lr": delta_lr,
         "profile_td": vp.profile,
         "profile_td_err": vp.profile_err,

@@ -76,8 +76,9 @@ def compare_time_domain(
         Dims ``amplitude``, ``omega``, ``bin``.  Per (A, ω): the `_timedomain.SCALARS`
         (``Delta_td``, ``Delta_lr``, ``Delta_diff``, ``delta_diff_max``, ``profile_diff_max``,
         ``G_*``, ``G_rel_diff``, ``ratio3``, ``ratio5``, ``t1_events``, ``contacts_*``, ...);
-        per (A, ω, bin): ``delta_td``, ``profile_td``, ``profile_td_err``; per (ω, bin):
-        ``delta_lr``, ``profile_lr``; coordinate ``y`` (bin centres).
+        per (A, ω, bin): ``delta_td``, ``delta_td_spread`` (cycle-to-cycle, rad), ``resolved``
+        (1 where the phases are compared), ``profile_td``, ``profile_td_err``; per (ω, bin):
+        ``delta_lr``, ``profile_lr``, ``amplitude_lr`` (|Û|/A); coordinate ``y`` (bin centres).
     """
     w = np.sort(np.atleast_1d(np.asarray(omegas, dtype=float)))
     amps = _amplitudes(amplitudes)
@@ -89,7 +90,7 @@ def compare_time_domain(
     )  # fmt: skip
     n_bin = lr.y.size
     scal = {k: np.full((amps.size, w.size), np.nan) for k in _timedomain.SCALARS}
-    per_bin_names = ("delta_td", "profile_td", "profile_td_err")
+    per_bin_names = ("delta_td", "delta_td_spread", "resolved", "profile_td", "profile_td_err")
     per_bin = {k: np.full((amps.size, w.size, n_bin), np.nan) for k in per_bin_names}
     total = amps.size * w.size
     done = 0
@@ -111,6 +112,7 @@ def compare_time_domain(
     data.update({name: (("amplitude", "omega", "bin"), v) for name, v in per_bin.items()})
     data["delta_lr"] = (("omega", "bin"), lr.delta)
     data["profile_lr"] = (("omega", "bin"), lr.profile)
+    data["amplitude_lr"] = (("omega", "bin"), np.abs(lr.ux) / lr.amplitude)
     return xr.Dataset(
         data,
         coords={
@@ -161,7 +163,8 @@ def agreement_table(comparison: xr.Dataset, per_omega: bool = False) -> pd.DataF
     pandas.DataFrame
         Per amplitude: ``max_abs_Delta_diff`` and ``rms_Delta_diff`` (rad) over the
         ``n_omega_resolved`` frequencies at which the time domain resolves Δ (both end bins'
-        phases stable from cycle to cycle, `foamshear.linear._timedomain.RESOLVED`),
+        phases stable from cycle to cycle and moving by ≥ 10⁻³ A,
+        `foamshear.linear._timedomain.RESOLVED` and ``AMPLITUDE_FLOOR``),
         ``max_abs_Delta_diff_all`` over every ω, ``max_abs_delta_diff`` (rad, over ω and the
         resolved bins), ``max_profile_diff`` (normalised units),
         ``max_G_rel_diff``, ``max_harmonic_ratio`` (|W₃|/|W₁| or |W₅|/|W₁|, whichever larger),
