@@ -807,7 +807,7 @@ def reproduce(
     preset : {"quick", "full", "test"} or Preset
     out : path
         Output directory: ``store/`` (the sweep's records), ``figures/``, ``sweep.toml``,
-        ``sweep.nc``, ``results.json``, ``report.html``.
+        ``sweep.nc``, ``ratios.csv``, ``results.json``, ``report.html``.
     executor, scheduler, n_workers
         As `foamshear.sweep.run_sweep`.
     linear : bool
@@ -873,11 +873,14 @@ def reproduce(
     timings["theory_figures_s"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
+    if progress is not None:  # the bar's total: the points still to run
+        n_todo = sum(store.status(p.key) != "complete" for p in points)
+        progress(0, n_todo, {"status": "start", "key": ""})
     result: SweepResult = run_sweep(
         points,
         store,
         executor=executor,
-        scheduler=scheduler,  # type: ignore[arg-type]
+        scheduler=scheduler,
         n_workers=n_workers,
         progress=progress,
     )
@@ -898,6 +901,7 @@ def reproduce(
     ref = next(s for s in series if (s.phi, s.damping) == (preset.phi_ref, preset.damping_ref))
     comparison = _comparison(preset, series)
     calibration = _calibration(series)
+    _write_ratios(out / "ratios.csv", series)
     timings["analysis_s"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
@@ -958,6 +962,27 @@ def reproduce(
     )
     say(f"  report: {report}")
     return json.loads((out / "results.json").read_text()) | {"report": str(report)}
+
+
+def _write_ratios(path: Path, series: list[Series]) -> None:
+    """ω_d/ω_c and ω_p/ω_c of every series as CSV (the input of ``foamshear experiment
+    calibrate``): phi, damping, the two ratios and their errors, ω_d, ω_p, γ̇_c."""
+    import pandas as pd
+
+    rows = [
+        {
+            "phi": s.phi,
+            "damping": s.damping,
+            **s.ratios,
+            "omega_d": _f(s.shape.get("omega_d")),
+            "omega_p": _f(s.crossover.get("omega_p")),
+            "gamma_dot_c": _f(s.flow.get("gamma_dot_c")),
+        }
+        for s in series
+    ]
+    tmp = path.with_name(path.name + ".tmp")
+    pd.DataFrame(rows).to_csv(tmp, index=False)
+    os.replace(tmp, path)
 
 
 def _calibration(series: list[Series]) -> dict[str, Any]:

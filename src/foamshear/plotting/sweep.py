@@ -90,7 +90,7 @@ def plot_profiles(
     title = "linear profile dashed"
     if math.isfinite(omega_d):
         title += rf"; $\omega_d$ = {omega_d:.3g}"
-    ax.legend(loc="upper left", fontsize=6.5, title=title, title_fontsize=6.5)
+    ax.legend(loc="lower right", fontsize=6.5, title=title, title_fontsize=6.5)
     return ax
 
 
@@ -118,10 +118,9 @@ def plot_total_phase_sweep(
         ax.plot(
             lw[keep],
             ld[keep],
-            "-",
-            color="0.45",
-            lw=0.9,
-            alpha=0.8,
+            "-.",
+            color="C4",
+            lw=1.0,
             label="linear response (frequency domain)",
         )
     ax.set_xlabel(r"$\omega$ ($\tau^{-1}$)")
@@ -163,15 +162,31 @@ def plot_crossover_ratio(
             label="simulation",
         )
     missing = int(np.count_nonzero(~ok))
-    if missing:
+    if missing:  # where a value is missing: a red tick on the axis and a note
+        ax.plot(
+            xs[~ok],
+            np.zeros(missing),
+            "|",
+            color="C3",
+            ms=10,
+            mew=1.5,
+            clip_on=False,
+            transform=ax.get_xaxis_transform(),
+            label="not determined",
+        )
         ax.text(
             0.02,
-            0.03,
+            0.96,
             f"{missing} of {r.size} not determined",
             transform=ax.transAxes,
             fontsize=6.5,
             color="C3",
+            va="top",
         )
+    if xs.size:
+        lo, hi = float(np.min(xs)), float(np.max(xs))
+        pad = 0.08 * (hi - lo) if hi > lo else 0.05 * max(abs(lo), 1.0)
+        ax.set_xlim(lo - pad, hi + pad)
     if marker_line is not None:
         ax.axvline(marker_line, color="0.6", lw=0.6, ls=":")
     values = r[ok]
