@@ -244,6 +244,7 @@ def plot_amplitude_sweep(sweep: AmplitudeSweep, axes: Any = None) -> Any:
     mark(a0, "t1")
     a0.set_ylabel("count")
     a0.set_yscale("symlog", linthresh=1.0)
+    a0.set_ylim(bottom=0.0)
     a1.plot(A, np.maximum(t["ratio3"], 1e-12), "o-", mfc="none", label=r"$|W_3|/|W_1|$")
     a1.plot(A, np.maximum(t["ratio5"], 1e-12), "s-", mfc="none", label=r"$|W_5|/|W_1|$")
     a1.axhline(float(ons["harmonics"]["threshold"]), color="0.5", lw=0.8, ls="--")
