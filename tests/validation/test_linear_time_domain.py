@@ -10,6 +10,8 @@ transient + 3 measured cycles.  Two amplitudes:
   contact, so a few contacts open and close (measured: ``contacts_lost_max`` > 0) and the
   agreement is looser, stated as |δ_td − δ_lr| < 0.1 rad at every bin, |Δ_td − Δ_lr| < 0.03 rad and
   profiles within 0.06 of each other.
+
+The two other damping laws are checked in the linear regime as well (A = 10⁻⁴σ, ω = 0.05).
 """
 
 from __future__ import annotations
@@ -55,3 +57,17 @@ def test_agreement_degrades_with_amplitude(comparison):
     assert table["max_abs_delta_diff"].iloc[0] < table["max_abs_delta_diff"].iloc[1]
     per = agreement_table(comparison, per_omega=True)
     assert len(per) == 4 and {"Delta_td", "Delta_lr", "G_rel_diff"} <= set(per.columns)
+
+
+@pytest.mark.parametrize("law", ["contact-normal", "reservoir"])
+def test_other_damping_laws_agree_in_the_linear_regime(small_packing, law):
+    """The normal-only pair damping and Durian's reservoir drag, A = 10⁻⁴σ, ω = 0.05."""
+    c = compare_time_domain(
+        small_packing, [0.05], amplitudes=(1e-4,), damping=2.0, damping_law=law, cycles=3,
+        transient_cycles=5, n_phase=32,
+    ).sel(amplitude=1e-4)  # fmt: skip
+    assert int(c["n_bins_resolved"].values[0]) == c["y"].size
+    assert float(c["delta_diff_max"].values[0]) < 0.01
+    assert abs(float(c["Delta_diff"].values[0])) < 0.005
+    assert float(c["profile_diff_max"].values[0]) < 0.005
+    assert float(c["G_rel_diff"].values[0]) < 0.01
