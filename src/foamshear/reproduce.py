@@ -855,16 +855,22 @@ def reproduce(
         if p.protocol == "oscillatory"
         and (p.packing.phi, p.run.damping) == (preset.phi_ref, preset.damping_ref)
     )
-    rate = _measure_throughput(store, ref_point)
     todo = plan["steps_to_run"]["oscillatory"] + plan["steps_to_run"]["steady"]
-    workers = n_workers or (1 if executor == "local" else len(os.sched_getaffinity(0)))
-    eta = todo / rate / workers if rate > 0 else math.nan
-    say(
+    steps_text = (
         f"  engine steps: {plan['steps']['oscillatory']:.3g} oscillatory + "
-        f"{plan['steps']['steady']:.3g} steady, {todo:.3g} still to run; measured "
-        f"{rate:,.0f} steps/s per core at N_t = {preset.n_total} -> about {eta / 60:.1f} min on "
-        f"{workers} worker(s)"
+        f"{plan['steps']['steady']:.3g} steady, {todo:.3g} still to run"
     )
+    if todo > 0:
+        rate = _measure_throughput(store, ref_point)
+        workers = n_workers or (1 if executor == "local" else len(os.sched_getaffinity(0)))
+        eta = todo / rate / workers if rate > 0 else math.nan
+        say(
+            f"{steps_text}; measured {rate:,.0f} steps/s per core at N_t = {preset.n_total} -> "
+            f"about {eta / 60:.1f} min on {workers} worker(s)"
+        )
+    else:
+        rate = math.nan
+        say(f"{steps_text}: every run is complete in the store")
 
     t0 = time.perf_counter()
     from foamshear.theory.figures import make_theory_figures

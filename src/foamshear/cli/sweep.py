@@ -61,11 +61,6 @@ def point_progress(label: str, total: int) -> Iterator[Callable[[int, int, dict[
         yield update
 
 
-def _report_failures(result: Any) -> None:
-    for r in result.failed:
-        console.print(f"[red]failed[/] {r['key']}: {r['error']}", highlight=False, soft_wrap=True)
-
-
 @app.command("run")
 def run(
     spec: Annotated[Path, typer.Argument(help="sweep specification (TOML)")],
@@ -93,24 +88,26 @@ def run(
     with friendly_errors():
         if executor not in ("dask", "local"):
             raise ValueError(f"--executor={executor!r} is not known; allowed: dask, local")
+        if workers is not None and workers < 1:
+            raise ValueError(f"--workers={workers} must be >= 1")
         sweep = load_spec(spec)
         points = expand(sweep)
         st = Store(store)
         complete = sum(st.status(p.key) == "complete" for p in points)
         n_osc = sum(p.protocol == "oscillatory" for p in points)
         where = (
-            f"scheduler {scheduler}"
+            f"on scheduler {scheduler}"
             if scheduler
             else (
-                "this process"
+                "in this process"
                 if executor == "local"
-                else f"a LocalCluster of {workers or len(os.sched_getaffinity(0))} workers"
+                else f"on a LocalCluster of {workers or len(os.sched_getaffinity(0))} workers"
             )
         )
         console.print(
             f"sweep {sweep.name!r}: {len(points)} points ({n_osc} oscillatory, "
             f"{len(points) - n_osc} steady), {complete} complete in {store}; running "
-            f"{len(points) - complete} on {where}",
+            f"{len(points) - complete} {where}",
             highlight=False,
         )
         t0 = time.perf_counter()
@@ -130,13 +127,19 @@ def run(
         ds.to_netcdf(tmp, engine="h5netcdf")
         os.replace(tmp, out)
     done = len(result.completed)
+    before = sum(st.status(k) == "complete" for k in result.skipped)
     console.print(
-        f"{done} computed, {len(result.skipped)} already complete, {len(result.failed)} failed "
+        f"{done} computed, {before} already complete, {len(result.failed)} failed "
         f"in {time.perf_counter() - t0:.1f} s; results in {out}",
         highlight=False,
     )
-    if result.failed:
-        _report_failures(result)
+    incomplete = [p for p in points if st.status(p.key) != "complete"]
+    for p in incomplete:  # failed now, or before and not retried
+        err = (st.error(p.key) or {}).get("error", st.status(p.key))
+        console.print(
+            f"[red]not complete[/] {p.key} {p.label()}: {err}", highlight=False, soft_wrap=True
+        )
+    if incomplete:
         raise typer.Exit(1)
 
 

@@ -1,0 +1,67 @@
+"""``foamshear sweep run|status``: records, gathered NetCDF, failures reported, one-line errors."""
+
+from __future__ import annotations
+
+import xarray as xr
+from typer.testing import CliRunner
+
+from foamshear.cli import app
+
+SPEC = """
+name = "tiny"
+n_total = 80
+[oscillatory]
+cycles = 1
+transient_cycles = 0
+n_phase = 16
+[[grid]]
+omega = [0.2, 0.4]
+[[grid]]
+omega = 0.3
+dt = 5.0       # far above the stability limit: this point fails
+"""
+
+runner = CliRunner()
+
+
+def test_sweep_run_and_status(tmp_path) -> None:
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(SPEC)
+    store = tmp_path / "store"
+    res = runner.invoke(
+        app, ["sweep", "run", str(spec), "--store", str(store), "--executor", "local"]
+    )
+    assert res.exit_code == 1, res.output  # a failed point makes the command fail ...
+    assert "2 computed, 0 already complete, 1 failed" in res.output
+    assert "dt=5 is unstable" in res.output  # ... and it is reported with its error
+    with xr.open_dataset(store / "sweep.nc", engine="h5netcdf") as ds:
+        assert int((ds["oscillatory_status"] == "complete").sum()) == 2
+    res = runner.invoke(app, ["sweep", "status", "--store", str(store), str(spec)])
+    assert res.exit_code == 1
+    assert "3 points: 2 complete, 1 failed, 0 corrupt, 0 missing" in res.output
+    res = runner.invoke(
+        app,
+        [
+            "sweep",
+            "run",
+            str(spec),
+            "--store",
+            str(store),
+            "--executor",
+            "local",
+            "--no-retry-failed",
+        ],
+    )
+    assert res.exit_code == 1 and "0 computed, 2 already complete, 0 failed" in res.output
+    assert "not complete" in res.output and "dt=5 is unstable" in res.output
+
+
+def test_sweep_cli_errors_are_one_line(tmp_path) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text("omega = -1\n[oscillatory]\n")
+    res = runner.invoke(app, ["sweep", "run", str(bad), "--store", str(tmp_path / "s")])
+    assert res.exit_code == 2 and "oscillatory.omega = -1" in res.output
+    res = runner.invoke(app, ["sweep", "run", str(bad), "--workers", "0"])
+    assert res.exit_code == 2 and "--workers=0 must be >= 1" in res.output
+    res = runner.invoke(app, ["sweep", "status", "--store", str(tmp_path / "nope")])
+    assert res.exit_code == 2 and "not a foamshear store" in res.output
