@@ -31,6 +31,9 @@ app.add_typer(_linear.app, name="linear")
 from foamshear.cli import sweep as _sweep  # noqa: E402
 
 _sweep.register(app)  # foamshear sweep run|status, foamshear reproduce
+from foamshear.cli import study as _study  # noqa: E402
+
+app.add_typer(_study.app, name="study")
 
 
 def main() -> None:

@@ -1,0 +1,427 @@
+"""Figures of the phase study (issue 7): signed Δ(ω), the slope map, flow curves, crossovers.
+
+Every ``plot_*`` function draws on given Axes (or a new figure) from `StudyResults` and returns
+the Axes; `make_study_figures` writes the PNG files of the study page.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.colors import ListedColormap
+from matplotlib.figure import Figure
+
+from foamshear.plotting.analysis import MARKERS, figure_style, new_figure
+from foamshear.study.results import StudyResults
+
+__all__ = [
+    "SYMLOG_THRESHOLD",
+    "make_study_figures",
+    "plot_crossovers",
+    "plot_flow_curves",
+    "plot_signed_delta",
+    "plot_slope_map",
+    "plot_td_delta",
+    "select_curves",
+]
+
+#: Linear range of the symlog Δ axis [rad]: |Δ| below it is drawn linearly, so Δ < 0 shows.
+SYMLOG_THRESHOLD = 1e-2
+_LAWS = ("contact", "contact-normal", "reservoir")
+_DEFAULTS = {"aspect": 1.0, "bin_height": 4.0, "size_ratio": 2.0}
+
+
+def _axes(ax: Axes | None, width: float = 3.6) -> Axes:
+    if ax is not None:
+        return ax
+    _, axes = new_figure(width=width)
+    a: Axes = axes[0, 0]
+    return a
+
+
+def _close(a: Any, b: Any) -> bool:
+    try:
+        return math.isclose(float(a), float(b), rel_tol=1e-9, abs_tol=1e-12)
+    except (TypeError, ValueError):
+        return str(a) == str(b)
+
+
+def _legend(ax: Axes, **kw: Any) -> None:
+    """A legend only if some artist carries a label (no empty-legend warning)."""
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(**kw)
+
+
+def _log_if_positive(ax: Axes, axis: str) -> None:
+    """Log scale on ``axis`` ("x" or "y") only if the Axes hold positive data there."""
+    lims = ax.dataLim.intervalx if axis == "x" else ax.dataLim.intervaly
+    if np.all(np.isfinite(lims)) and lims[1] > 0:
+        (ax.set_xscale if axis == "x" else ax.set_yscale)("log")
+
+
+def reference_config(
+    curves: dict[str, dict[str, Any]], reference: dict[str, Any]
+) -> dict[str, Any]:
+    """``reference`` (and the defaults aspect 1, bin 4σ, r = 2), each key replaced by the most
+    frequent value among the curves where no curve has the reference value."""
+    ref = {**_DEFAULTS, **reference}
+    for k, v in list(ref.items()):
+        vals = [c[k] for c in curves.values() if k in c]
+        if vals and not any(_close(x, v) for x in vals):
+            ref[k] = max(set(vals), key=vals.count)
+    return ref
+
+
+_CONFIG = ("n_total", "phi", "size_ratio", "aspect", "damping", "damping_law", "bin_height")
+
+
+def select_curves(
+    curves: dict[str, dict[str, Any]],
+    reference: dict[str, Any],
+    vary: str,
+    fixed: Sequence[str] = (),
+) -> list[tuple[str, dict[str, Any]]]:
+    """The curves that agree in every configuration key except ``vary``, sorted by ``vary``.
+
+    Those of `reference_config` if at least two curves do; else the largest family of curves
+    that agree among themselves and match ``reference`` in the keys ``fixed``.
+    """
+    ref = reference_config(curves, reference)
+    out = [
+        (label, c)
+        for label, c in curves.items()
+        if all(_close(c.get(k), v) for k, v in ref.items() if k != vary and k in c)
+    ]
+    if len(out) < 2:
+        families: dict[tuple[str, ...], list[tuple[str, dict[str, Any]]]] = {}
+        for label, c in curves.items():
+            if not all(_close(c.get(k), reference[k]) for k in fixed if k in reference):
+                continue
+            fam = tuple(repr(c.get(k)) for k in _CONFIG if k != vary)
+            families.setdefault(fam, []).append((label, c))
+        best = max(families.values(), key=len, default=[])
+        if len(best) > len(out):
+            out = best
+
+    def key(item: tuple[str, dict[str, Any]]) -> Any:
+        v = item[1].get(vary)
+        if vary == "damping_law":
+            return _LAWS.index(v) if v in _LAWS else 99
+        return float(v) if v is not None else math.inf
+
+    return sorted(out, key=key)
+
+
+def plot_signed_delta(
+    curves: Sequence[tuple[str, dict[str, Any]]],
+    ax: Axes | None = None,
+    legend_key: str | None = None,
+    spread: bool = True,
+) -> Axes:
+    """Ensemble-mean signed Δ(ω) with its seed spread (band), on a symlog Δ axis.
+
+    Parameters
+    ----------
+    curves : sequence of (label, curve)
+        Entries of ``StudyResults.curves["linear"]``.
+    legend_key : str, optional
+        Configuration key shown in the legend (default: the whole label).
+    spread : bool
+        Draw mean ± std over seeds as a band.
+    """
+    ax = _axes(ax)
+    for i, (label, c) in enumerate(curves):
+        w = np.asarray(c["omega"], float)
+        m = np.asarray(c["Delta_mean"], float)
+        s = np.asarray(c["Delta_std"], float)
+        name = label if legend_key is None else f"{legend_key}={c[legend_key]}"
+        name += f" ({len(c['seeds'])})"
+        (line,) = ax.plot(w, m, "-", color=f"C{i}", label=name)
+        if spread and np.any(np.isfinite(s)):
+            ax.fill_between(w, m - s, m + s, color=line.get_color(), alpha=0.18, lw=0)
+    _log_if_positive(ax, "x")
+    ax.set_yscale("symlog", linthresh=SYMLOG_THRESHOLD, linscale=0.6)
+    ax.axhline(0.0, color="0.5", lw=0.6)
+    ax.set_xlabel(r"$\omega$ ($\tau^{-1}$)")
+    ax.set_ylabel(r"$\Delta$ (rad, symlog)")
+    _legend(ax, fontsize=6.5, loc="upper left")
+    return ax
+
+
+def plot_td_delta(results: StudyResults, ax: Axes | None = None) -> Axes:
+    """Time-domain Δ(ω) (markers, per amplitude, law and seed; error bars: the cycle-to-cycle
+    spread) and the linear response of the same packing at the same ω (dotted lines)."""
+    ax = _axes(ax)
+    for i, (label, c) in enumerate(results.curves.get("td", {}).items()):
+        w = np.asarray(c["omega"], float)
+        if w.size == 0:
+            continue
+        d = np.asarray(c["Delta"], float)
+        e = np.asarray(c.get("Delta_cycle_spread", c["Delta_err"]), float)
+        lr = np.asarray(c["Delta_lr"], float)
+        col = f"C{i % 10}"
+        ax.errorbar(
+            w,
+            d,
+            yerr=np.where(np.isfinite(e), e, 0),
+            fmt=MARKERS[i % len(MARKERS)],
+            color=col,
+            ms=3.5,
+            capsize=1.5,
+            label=label.replace(" b*=2", ""),
+        )
+        ax.plot(w, lr, ":", color=col, lw=0.9)
+    _log_if_positive(ax, "x")
+    ax.set_yscale("symlog", linthresh=SYMLOG_THRESHOLD, linscale=0.6)
+    ax.axhline(0.0, color="0.5", lw=0.6)
+    ax.set_xlabel(r"$\omega$ ($\tau^{-1}$)")
+    ax.set_ylabel(r"$\Delta$ (rad, symlog)")
+    ax.set_title("time domain (markers) vs linear response (dotted)", fontsize=8)
+    _legend(ax, fontsize=5.5, loc="upper left")
+    return ax
+
+
+def plot_slope_map(
+    curves: Sequence[tuple[str, dict[str, Any]]],
+    row_key: str,
+    ax: Axes | None = None,
+    vmin: float = -1.0,
+    vmax: float = 6.0,
+) -> Axes:
+    """Map of the local slope d ln|Δ|/d ln ω of the ensemble-mean Δ: ω across, one row per
+    curve (labelled by ``row_key``); Δ < 0 cells are washed out (pale), undefined slopes blank;
+    the contours mark slope 1 (white) and 3 (red) and the dots the sign changes."""
+    ax = _axes(ax)
+    if not curves:
+        return ax
+    w = np.asarray(curves[0][1]["omega"], float)
+    S = np.array([np.asarray(c["slope_mean"], float) for _, c in curves])
+    D = np.array([np.asarray(c["Delta_mean"], float) for _, c in curves])
+    x_edges = np.exp(
+        np.concatenate(
+            [
+                [1.5 * np.log(w[0]) - 0.5 * np.log(w[1])],
+                0.5 * (np.log(w[1:]) + np.log(w[:-1])),
+                [1.5 * np.log(w[-1]) - 0.5 * np.log(w[-2])],
+            ]
+        )
+    )
+    y_edges = np.arange(len(curves) + 1) - 0.5
+    mesh = ax.pcolormesh(
+        x_edges,
+        y_edges,
+        np.ma.masked_invalid(np.clip(S, vmin, vmax)),
+        cmap="viridis",
+        vmin=vmin,
+        vmax=vmax,
+        shading="flat",
+    )
+    neg = np.ma.masked_where(~(D < 0), np.ones_like(D))
+    ax.pcolormesh(
+        x_edges, y_edges, neg, cmap=ListedColormap(["white"]), alpha=0.55, shading="flat", lw=0
+    )
+    for r in range(len(curves)):
+        d = D[r]
+        flips = np.flatnonzero(np.sign(d[:-1]) * np.sign(d[1:]) < 0)
+        for f in flips:
+            x0, x1 = np.log(w[f]), np.log(w[f + 1])
+            ax.plot(
+                np.exp(x0 + d[f] / (d[f] - d[f + 1]) * (x1 - x0)),
+                r,
+                "o",
+                color="w",
+                mec="k",
+                ms=3.5,
+                mew=0.6,
+            )
+    if len(curves) >= 2:
+        ax.contour(
+            w,
+            np.arange(len(curves)),
+            np.ma.masked_invalid(S),
+            levels=[1.0, 3.0],
+            colors=["w", "r"],
+            linewidths=0.8,
+        )
+    _log_if_positive(ax, "x")
+    ax.set_yticks(range(len(curves)))
+    ax.set_yticklabels([f"{c[row_key]}" for _, c in curves], fontsize=7)
+    ax.set_ylabel(row_key.replace("_", " "))
+    ax.set_xlabel(r"$\omega$ ($\tau^{-1}$)")
+    cb = plt.colorbar(mesh, ax=ax, pad=0.01)
+    cb.set_label(r"$d\ln|\Delta|/d\ln\omega$", fontsize=7)
+    return ax
+
+
+def plot_flow_curves(
+    results: StudyResults, law: str, ax: Axes | None = None, forms: Sequence[str] = ("xy", "yx")
+) -> Axes:
+    """Σ(γ̇) of every flow curve of one damping law: σ_xy filled, σ_yx open (SPEC §3), one
+    colour per (φ, N_t); γ̇_c of the wall stress by the 10 % rule marked by a vertical tick."""
+    ax = _axes(ax)
+    flows = [(k, c) for k, c in results.curves.get("flow", {}).items() if c["damping_law"] == law]
+    flows.sort(key=lambda kc: (kc[1]["n_total"], kc[1]["phi"]))
+    for i, (_, c) in enumerate(flows):
+        if "shear_rate" not in c:
+            continue
+        gd = np.asarray(c["shear_rate"], float)
+        col = f"C{i % 10}"
+        name = f"φ={c['phi']:g} N={c['n_total']}"
+        for j, form in enumerate(forms):
+            if form not in c:
+                continue
+            s = np.asarray(c[form], float)
+            st = np.asarray(c[f"{form}_stationary"], bool)
+            mk = "o" if c["n_total"] >= 1280 else "s"
+            ax.plot(gd, s, "-" if j == 0 else ":", color=col, lw=0.8)
+            ax.plot(
+                gd[st],
+                s[st],
+                mk,
+                color=col,
+                ms=3.5,
+                mfc=col if j == 0 else "none",
+                label=name if j == 0 else None,
+            )
+            ax.plot(gd[~st], s[~st], "x", color=col, ms=4)
+        g = c.get("wall_gamma_dot_c")
+        if g is not None and np.isfinite(g):
+            ax.axvline(g, color=col, lw=0.6, ls="--", ymax=0.12)
+    _log_if_positive(ax, "x")
+    _log_if_positive(ax, "y")
+    ax.set_xlabel(r"$\dot\gamma$ ($\tau^{-1}$)")
+    ax.set_ylabel(r"$\Sigma$ ($\epsilon/\sigma^2$)")
+    ax.set_title(f"{law}: σ_xy filled, σ_yx open, × non-stationary", fontsize=7.5)
+    _legend(ax, fontsize=6, loc="upper left")
+    return ax
+
+
+def plot_crossovers(results: StudyResults, x: str, quantity: str, ax: Axes | None = None) -> Axes:
+    """Ensemble mean ± std over seeds of ``quantity`` ("n", "omega_p", "omega_0", "omega_d")
+    against the configuration key ``x``, one series per damping law (reference values of the
+    other keys), with the paper's value as a band."""
+    ax = _axes(ax)
+    ens = results.table("linear_ensemble")
+    if ens.empty:
+        return ax
+    ref = reference_config(results.curves.get("linear", {}), results.spec.reference.config)
+    for i, law in enumerate(_LAWS):
+        sel = ens[ens["damping_law"] == law]
+        for k, v in ref.items():
+            if k not in (x, "damping_law") and k in sel:
+                sel = sel[[_close(a, v) for a in sel[k]]]
+        if sel.empty:
+            continue
+        sel = sel.sort_values(x)
+        xs = sel[x].to_numpy(float)
+        ys = sel[f"{quantity}_mean"].to_numpy(float)
+        es = sel[f"{quantity}_std"].to_numpy(float)
+        ax.errorbar(
+            xs + 0.002 * i * (xs.max() - xs.min() or 1),
+            ys,
+            yerr=np.where(np.isfinite(es), es, 0),
+            fmt=MARKERS[i] + "-",
+            color=f"C{i}",
+            capsize=2,
+            label=law,
+            ms=3.5,
+        )
+    rv = results.spec.reference
+    paper = {
+        "n": (rv.n - rv.n_err, rv.n + rv.n_err),
+        "omega_p": (rv.omega_p,) * 2,
+        "omega_d": (rv.omega_d,) * 2,
+    }
+    if quantity in paper:
+        lo, hi = paper[quantity]
+        if hi > lo:
+            ax.axhspan(lo, hi, color="0.8", alpha=0.6, lw=0, label="paper")
+        else:
+            ax.axhline(lo, color="0.5", ls="--", lw=0.8, label="paper")
+    if quantity != "n":
+        _log_if_positive(ax, "y")
+    if x == "n_total":
+        _log_if_positive(ax, "x")
+    names = {
+        "n": "n (paper's construction)",
+        "omega_p": r"$\omega_p$",
+        "omega_0": r"$\omega_0$ ($\Delta$: $-\to+$)",
+        "omega_d": r"$\omega_d$",
+    }
+    ax.set_ylabel(names.get(quantity, quantity))
+    ax.set_xlabel({"phi": r"$\phi$", "n_total": r"$N_t$"}.get(x, x.replace("_", " ")))
+    return ax
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with figure_style():
+        fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def make_study_figures(results: StudyResults, out: str | Path) -> list[Path]:
+    """Write the study's PNG figures under ``out``; return their paths.
+
+    ``delta_signed.png`` (signed Δ: damping laws, φ, N_t, time domain), ``slope_map.png``
+    (local slope per law against φ, and against N_t), ``flow_curves.png`` (one panel per law),
+    ``crossovers.png`` (n, ω_p, ω₀, ω_d against φ and against N_t, per law).
+    """
+    out = Path(out)
+    lin = results.curves.get("linear", {})
+    ref = reference_config(lin, results.spec.reference.config)
+    paths = []
+    fig, axes = new_figure(2, 2, width=7.2, height=5.8)
+    ax = axes.flat
+    plot_signed_delta(select_curves(lin, ref, "damping_law"), ax[0], legend_key="damping_law")
+    ax[0].set_title("damping laws (reference packing)", fontsize=8)
+    plot_signed_delta(
+        select_curves(lin, ref, "phi", fixed=("damping_law",)), ax[1], legend_key="phi"
+    )
+    ax[1].set_title(f"{ref.get('damping_law')} law: packing fraction", fontsize=8)
+    plot_signed_delta(
+        select_curves(lin, ref, "n_total", fixed=("damping_law",)), ax[2], legend_key="n_total"
+    )
+    ax[2].set_title(f"{ref.get('damping_law')} law: system size", fontsize=8)
+    plot_td_delta(results, ax[3])
+    paths.append(_save(fig, out / "delta_signed.png"))
+
+    by_law = {
+        law: select_curves(lin, {**ref, "damping_law": law}, "phi", fixed=("damping_law",))
+        for law in _LAWS
+    }
+    laws = [law for law in _LAWS if by_law[law]]
+    n_rows = len(laws) + 1
+    fig, axes = new_figure(n_rows, 1, width=6.0, height=1.45 * n_rows + 0.6)
+    for a, law in zip(axes.flat, laws, strict=False):
+        sel = by_law[law]
+        plot_slope_map(sel, "phi", a)
+        c0 = sel[0][1]
+        a.set_title(f"{law} law, N = {c0['n_total']} (pale: Δ < 0; dots: sign changes)", fontsize=8)
+    plot_slope_map(
+        select_curves(lin, ref, "n_total", fixed=("damping_law",)), "n_total", axes.flat[len(laws)]
+    )
+    axes.flat[len(laws)].set_title(
+        f"{ref.get('damping_law')} law, φ = {ref.get('phi')}: size", fontsize=8
+    )
+    paths.append(_save(fig, out / "slope_map.png"))
+
+    fig, axes = new_figure(1, 3, width=7.6, height=2.8)
+    for a, law in zip(axes.flat, _LAWS, strict=True):
+        plot_flow_curves(results, law, a)
+    paths.append(_save(fig, out / "flow_curves.png"))
+
+    fig, axes = new_figure(2, 4, width=8.4, height=4.6)
+    for j, q in enumerate(("n", "omega_p", "omega_0", "omega_d")):
+        plot_crossovers(results, "phi", q, axes[0, j])
+        plot_crossovers(results, "n_total", q, axes[1, j])
+    _legend(axes[0, 0], fontsize=6)
+    paths.append(_save(fig, out / "crossovers.png"))
+    return paths

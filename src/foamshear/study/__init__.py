@@ -1,0 +1,53 @@
+"""Issue 7: what controls the low-frequency phase Δ(ω) and the flow-curve crossover γ̇_c.
+
+A *study* is one TOML file (`load_study`, format in `foamshear.study.spec`) that lists
+frequency-domain scans (`foamshear.linear_response`) over damping laws, packings, seeds, sizes,
+aspect ratios and bin heights, and a `foamshear.sweep` specification of time-domain and steady
+runs.  `run_study` runs (or resumes) it into a store and writes tables, curves, figures and an
+HTML fragment; `study_summary_html` builds that fragment from `StudyResults`.
+
+=======================  ==========================================================================
+`load_study`             a study TOML file (with a named preset) → `StudySpec`
+`run_study`              run or resume a study, analyse it, write tables, figures and HTML
+`analyse_study`          analyse what a store already holds (nothing is run)
+`StudyResults`           the tables and curves; ``save``/``load`` a directory
+`sign_changes`           where a signed Δ(ω) changes sign, and in which direction
+`local_log_slope`        d ln|Δ|/d ln ω, NaN where a zero of Δ lies in the stencil
+`phase_metrics`          the above, ω_p and n by the paper's construction, and variants
+`study_summary_html`     self-contained HTML fragment (table + embedded PNG figures)
+=======================  ==========================================================================
+"""
+
+from foamshear.study.html import study_summary_html
+from foamshear.study.phase import PhaseMetrics, local_log_slope, phase_metrics, sign_changes
+from foamshear.study.results import StudyResults
+from foamshear.study.run import analyse_study, run_study
+from foamshear.study.spec import (
+    AnalysisConfig,
+    ExecutionConfig,
+    LinearScan,
+    ReferenceValues,
+    StudyError,
+    StudySpec,
+    expand_linear,
+    load_study,
+)
+
+__all__ = [
+    "AnalysisConfig",
+    "ExecutionConfig",
+    "LinearScan",
+    "PhaseMetrics",
+    "ReferenceValues",
+    "StudyError",
+    "StudyResults",
+    "StudySpec",
+    "analyse_study",
+    "expand_linear",
+    "load_study",
+    "local_log_slope",
+    "phase_metrics",
+    "run_study",
+    "sign_changes",
+    "study_summary_html",
+]

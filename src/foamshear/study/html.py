@@ -1,0 +1,176 @@
+"""`study_summary_html`: a self-contained HTML fragment of a study (table + embedded figures)."""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from foamshear.study.results import StudyResults
+
+__all__ = ["SUMMARY_COLUMNS", "format_summary", "study_summary_html"]
+
+#: Columns of the summary table shown in the fragment and in docs/study.md: (column, heading).
+SUMMARY_COLUMNS = (
+    ("source", "source"),
+    ("label", "configuration"),
+    ("n_seeds", "seeds"),
+    ("pressure", "p (ε/σ²)"),
+    ("n_rattlers", "rattlers"),
+    ("omega_0", "ω₀ (Δ: − → +)"),
+    ("Delta_min", "Δ_min (rad)"),
+    ("n", "n"),
+    ("omega_p", "ω_p"),
+    ("omega_d", "ω_d"),
+    ("omega_d_tau0.1", "ω_d (τ=0.1)"),
+    ("omega_d_qs", "ω_d (vs f₀)"),
+    ("gamma_dot_c", "γ̇_c"),
+    ("omega_p_over_omega_c", "ω_p/ω_c"),
+    ("omega_d_over_omega_c", "ω_d/ω_c"),
+    ("n_agrees", "n ≈ paper"),
+    ("omega_p_agrees", "ω_p ≈ paper"),
+)
+
+
+def _fmt(v: Any, digits: int = 3) -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "–"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if v == int(v) and abs(v) < 1e4 and abs(v) >= 1:
+            return str(int(v))
+        return f"{v:.{digits}g}"
+    return str(v)
+
+
+def _pm(v: Any, s: Any) -> str:
+    a = _fmt(v)
+    if a == "–":
+        return a
+    b = _fmt(s, 2)
+    return a if b == "–" else f"{a} ± {b}"
+
+
+def format_summary(summary: pd.DataFrame) -> pd.DataFrame:
+    """The summary table as text cells (mean ± spread, "–" where not defined), `SUMMARY_COLUMNS`."""
+    rows = []
+    for _, r in summary.iterrows():
+        get = r.get
+        cells = {
+            "source": _fmt(get("source")),
+            "configuration": _fmt(get("label")),
+            "seeds": _fmt(get("n_seeds")),
+            "p (ε/σ²)": _fmt(get("pressure")),
+            "rattlers": _fmt(get("n_rattlers")),
+            "ω₀ (Δ: − → +)": _pm(get("omega_0"), get("omega_0_std")),
+            "Δ_min (rad)": _fmt(get("Delta_min")),
+            "n": _pm(get("n"), get("n_spread")),
+            "ω_p": _pm(get("omega_p"), get("omega_p_std")),
+            "ω_d": _pm(get("omega_d"), get("omega_d_std")),
+            "ω_d (τ=0.1)": _pm(get("omega_d_tau0.1"), get("omega_d_tau0.1_std")),
+            "ω_d (vs f₀)": _pm(get("omega_d_qs"), get("omega_d_qs_std")),
+            "γ̇_c": _fmt(get("gamma_dot_c")),
+            "ω_p/ω_c": _fmt(get("omega_p_over_omega_c")),
+            "ω_d/ω_c": _fmt(get("omega_d_over_omega_c")),
+            "n ≈ paper": _fmt(_bool(get("n_agrees"))),
+            "ω_p ≈ paper": _fmt(_bool(get("omega_p_agrees"))),
+        }
+        rows.append(cells)
+    return pd.DataFrame(rows, columns=[h for _, h in SUMMARY_COLUMNS])
+
+
+def _bool(v: Any) -> bool | None:
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return None
+    if isinstance(v, str):
+        return {"True": True, "False": False}.get(v)
+    return bool(v)
+
+
+def _table_html(df: pd.DataFrame) -> str:
+    head = "".join(f"<th>{html.escape(str(c))}</th>" for c in df.columns)
+    body = "".join(
+        "<tr>" + "".join(f"<td>{html.escape(str(v))}</td>" for v in row) + "</tr>"
+        for row in df.itertuples(index=False)
+    )
+    return f'<table class="study-table"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
+
+
+def study_summary_html(results: StudyResults) -> str:
+    """A self-contained HTML fragment: the study's summary table, its flow-curve table and its
+    PNG figures embedded as base64 data URIs (no external files, no scripts).
+
+    Parameters
+    ----------
+    results : StudyResults
+        From `foamshear.study.run_study` or `StudyResults.load`.
+
+    Returns
+    -------
+    str
+        One ``<section class="foamshear-study">`` element.
+    """
+    spec = results.spec
+    parts = [
+        '<section class="foamshear-study">',
+        "<style>.study-table{border-collapse:collapse;font-size:12px}"
+        ".study-table td,.study-table th{border:1px solid #bbb;padding:2px 5px}"
+        ".foamshear-study figure{margin:8px 0}</style>",
+        f"<h2>{html.escape(spec.name)} (preset {html.escape(spec.preset)})</h2>",
+    ]
+    if spec.description:
+        parts.append(f"<p>{html.escape(spec.description)}</p>")
+    a = spec.analysis
+    parts.append(
+        "<p>ω_p and n: sharp broken power law with the high-frequency slope fixed to "
+        f"m = {a.m:g}, fitted to the Δ &gt; 0 points with {a.fit_range[0]:g} ≤ ω ≤ "
+        f"{a.fit_range[1]:g} (1/τ); ω₀: highest frequency where Δ goes from negative to positive; "
+        f"ω_d: profile below y/L_y by more than τ = {a.tau:g} (and 0.1), or below the lowest-ω "
+        f"profile f₀ by τ; γ̇_c: the 10 % rule on the {a.flow_n_high} "
+        "highest-rate points of the wall-stress flow curve.  Mean ± standard deviation over seeds."
+        "</p>"
+    )
+    summary = results.table("summary")
+    if not summary.empty:
+        parts.append(_table_html(format_summary(summary)))
+    flow = results.table("flow_curves")
+    if not flow.empty:
+        cols = [
+            c
+            for c in (
+                "label",
+                "form",
+                "gamma_dot_c",
+                "status",
+                "alpha",
+                "lowest_rate",
+                "low_slope",
+                "plateau",
+                "hb_yield",
+                "n_usable",
+            )
+            if c in flow
+        ]
+        f = flow[cols].copy()
+        for c in cols:
+            f[c] = [_fmt(v) for v in f[c]]
+        parts.append("<h3>Flow curves</h3>")
+        parts.append(_table_html(f))
+    for png in results.figures:
+        p = Path(png)
+        if p.suffix.lower() != ".png" or not p.is_file():
+            continue
+        data = base64.b64encode(p.read_bytes()).decode("ascii")
+        parts.append(
+            f'<figure><img alt="{html.escape(p.stem)}" src="data:image/png;base64,{data}" '
+            f'style="max-width:100%"><figcaption>{html.escape(p.stem)}</figcaption></figure>'
+        )
+    parts.append("</section>")
+    return "\n".join(parts)

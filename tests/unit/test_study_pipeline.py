@@ -1,0 +1,183 @@
+"""The study pipeline on a tiny preset: packings, linear scans, one time-domain curve, a flow
+curve, the analysis, the summary table, the figures and the HTML fragment."""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from foamshear.cli import app
+from foamshear.study import (
+    StudyError,
+    StudyResults,
+    StudySpec,
+    expand_linear,
+    load_study,
+    run_study,
+)
+from foamshear.study.html import study_summary_html
+
+ROOT = Path(__file__).resolve().parents[2]
+
+TINY = """
+name = "tiny"
+[execution]
+executor = "local"
+[analysis]
+fit_range = [1e-3, 1.0]
+fit_ranges = [[3e-3, 1.0]]
+flow_n_high = 2
+flow_transient_strain = 0.25
+flow_transient_time = 20.0
+[linear]
+omega = {start = 1e-3, stop = 1.0, num = 19}
+n_total = 160
+phi = 0.86
+seed = [0, 1]
+[[linear.group]]
+name = "laws"
+damping_law = ["contact", "reservoir"]
+[sweep]
+n_total = 160
+phi = 0.86
+seed = 0
+[[sweep.grid]]
+[sweep.grid.oscillatory]
+omega = [0.05, 0.2]
+amplitude = 0.8
+cycles = 2
+transient_cycles = 1
+n_phase = 16
+[[sweep.grid]]
+[sweep.grid.steady]
+shear_rate = [0.1, 0.03, 0.003]
+strain = 0.5
+min_time = 40.0
+n_samples = 40
+"""
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    out = tmp_path_factory.mktemp("study")
+    (out / "tiny.toml").write_text(TINY)
+    spec = load_study(out / "tiny.toml")
+    return out, spec, run_study(spec, out / "run")
+
+
+def test_summary_table_has_finite_entries(tiny):
+    _, _, res = tiny
+    s = res.table("summary")
+    assert s["source"].tolist()[0] == "paper"
+    lr = s[s["source"] == "linear response"]
+    assert set(lr["damping_law"]) == {"contact", "reservoir"}
+    contact = lr[lr["damping_law"] == "contact"].iloc[0]
+    for col in ("n", "omega_p", "omega_0", "omega_d_tau0.1", "gamma_dot_c", "pressure"):
+        assert math.isfinite(float(contact[col])), col
+    assert contact["n_seeds"] == 2 and contact["n_failed"] == 0
+    td = s[s["source"] == "time domain A=0.8"]
+    assert len(td) == 1 and math.isfinite(float(td["gamma_dot_c"].iloc[0]))
+    flow = res.table("flow_curves")
+    assert set(flow["form"]) == {"wall", "xy", "yx"}
+    wall = flow[flow["form"] == "wall"].iloc[0]
+    assert math.isfinite(wall["gamma_dot_c"]) and wall["status"] == "ok"
+    # both stress components and the wall stress of every steady run are in the points table
+    pts = res.table("flow_points")
+    assert len(pts) == 3 and np.all(np.isfinite(pts[["wall", "xy", "yx"]].to_numpy(float)))
+    # the wall feels the x-momentum flux sigma_xy (SPEC §3), to within the sampling noise
+    np.testing.assert_allclose(pts["xy"], pts["wall"], rtol=0.15)
+
+
+def test_tables_and_per_scan_metrics(tiny):
+    _, spec, res = tiny
+    scans = res.table("linear_scans")
+    assert len(scans) == len(expand_linear(spec)) == 4
+    assert (scans["status"] == "complete").all()
+    assert np.all(np.isfinite(scans["pressure"])) and np.all(scans["n_rattlers"] >= 0)
+    ens = res.table("linear_ensemble")
+    assert len(ens) == 2 and set(ens["n_seeds"]) == {2}
+    td = res.table("td_runs")
+    assert len(td) == 2 and np.all(np.isfinite(td["Delta"])) and np.all(np.isfinite(td["Delta_lr"]))
+    # the curves behind the figures
+    c = next(iter(res.curves["linear"].values()))
+    assert len(c["omega"]) == 19 and len(c["Delta_seeds"]) == 2
+    assert res.timings["linear"]["n"] == 4 and res.timings["sweep"]["n"] == 5
+
+
+def test_figures_and_html(tiny):
+    out, _, res = tiny
+    names = sorted(p.name for p in res.figures)
+    assert names == ["crossovers.png", "delta_signed.png", "flow_curves.png", "slope_map.png"]
+    for p in res.figures:
+        assert p.is_file() and p.stat().st_size > 10_000
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    html = study_summary_html(res)
+    assert html.startswith('<section class="foamshear-study">') and html.endswith("</section>")
+    assert html.count("data:image/png;base64,") == 4 and "<table" in html
+    assert "<script" not in html and 'src="http' not in html
+    assert (out / "run" / "study.html").read_text() == html
+
+
+def test_results_reload_and_resume(tiny):
+    out, spec, res = tiny
+    back = StudyResults.load(out / "run")
+    pd.testing.assert_frame_equal(
+        back.table("summary")[["n", "omega_p"]], res.table("summary")[["n", "omega_p"]]
+    )
+    assert back.spec.name == "tiny" and len(back.figures) == 4
+    again = run_study(spec, out / "run", figures=False)
+    assert again.timings["linear"]["skipped"] == 4 and again.timings["sweep"]["run_now"] == 0
+
+
+def test_cli_reruns_and_reanalyses(tiny):
+    out, _, _ = tiny
+    runner = CliRunner()
+    r = runner.invoke(
+        app, ["study", "run", str(out / "tiny.toml"), "--out", str(out / "run"), "--no-figures"]
+    )
+    assert r.exit_code == 0, r.output
+    assert "summary rows" in r.output
+    r = runner.invoke(app, ["study", "analyze", str(out / "tiny.toml"), "--out", str(out / "run")])
+    assert r.exit_code == 0, r.output
+    assert "slope_map.png" in r.output
+    r = runner.invoke(
+        app, ["study", "run", str(out / "tiny.toml"), "--out", str(out / "x"), "--preset", "nope"]
+    )
+    assert r.exit_code == 2 and "preset='nope' is not defined" in r.output
+
+
+def test_spec_errors_are_one_line():
+    raw = tomllib.loads(TINY)
+    with pytest.raises(StudyError, match="unknown key 'bogus'"):
+        StudySpec.from_dict({**raw, "bogus": 1})
+    bad = {**raw, "linear": {**raw["linear"], "phi": []}}
+    with pytest.raises(StudyError, match=re.escape("linear.group[0].phi: empty list")):
+        StudySpec.from_dict(bad)
+    bad = {**raw, "linear": {**raw["linear"], "group": [{"damping_law": "viscous"}]}}
+    with pytest.raises(StudyError, match=re.escape("linear.group[0].damping_law")):
+        StudySpec.from_dict(bad)
+    with pytest.raises(StudyError, match=re.escape("analysis.fit_range")):
+        StudySpec.from_dict({**raw, "analysis": {"fit_range": [0.1, 0.01]}})
+    with pytest.raises(StudyError, match="sweep: unknown key"):
+        StudySpec.from_dict({**raw, "sweep": {**raw["sweep"], "omegaa": 1.0}})
+    with pytest.raises(StudyError) as info:
+        StudySpec.from_dict({**raw, "execution": {"n_workers": 0}})
+    assert "\n" not in str(info.value) and "n_workers" in str(info.value)
+
+
+def test_quick_file_is_the_quick_preset_of_the_full_study():
+    full = ROOT / "studies" / "phase_study.toml"
+    quick = ROOT / "studies" / "phase_study_quick.toml"
+    a, b = load_study(full, preset="quick"), load_study(quick)
+    assert [s.key for s in expand_linear(a)] == [s.key for s in expand_linear(b)]
+    assert [p.key for p in a.sweep_points()] == [p.key for p in b.sweep_points()]
+    assert a.analysis == b.analysis and a.reference == b.reference
+    spec = load_study(full)
+    assert len(expand_linear(spec)) > 100 and len(spec.sweep_points()) > 100
