@@ -90,7 +90,14 @@ def plot_profiles(
     title = "linear profile dashed"
     if math.isfinite(omega_d):
         title += rf"; $\omega_d$ = {omega_d:.3g}"
-    ax.legend(loc="lower right", fontsize=6.5, title=title, title_fontsize=6.5)
+    ax.legend(
+        loc="upper left",
+        bbox_to_anchor=(1.02, 1.0),
+        borderaxespad=0.0,
+        fontsize=6.5,
+        title=title,
+        title_fontsize=6.5,
+    )
     return ax
 
 
@@ -176,12 +183,12 @@ def plot_crossover_ratio(
         )
         ax.text(
             0.02,
-            0.96,
+            0.04,
             f"{missing} of {r.size} not determined",
             transform=ax.transAxes,
             fontsize=6.5,
             color="C3",
-            va="top",
+            va="bottom",
         )
     if xs.size:
         lo, hi = float(np.min(xs)), float(np.max(xs))
@@ -194,9 +201,11 @@ def plot_crossover_ratio(
         values = np.concatenate([values, [band[0] + band[1], max(band[0] - band[1], 0)]])
     if values.size and np.all(values > 0):
         ax.set_yscale("log")
+        # the range of the values (not of huge error bars, which then run off the axes)
+        ax.set_ylim(float(values.min()) / 2.5, float(values.max()) * 2.5)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
-    ax.legend(fontsize=6.5, loc="upper right")
+    ax.legend(fontsize=6.5, loc="best")
     return ax
 
 
@@ -242,7 +251,7 @@ def make_sweep_figures(
         paths += save_figure(fig, out / "fig6_flow_curve")
 
         # fig 11: profiles
-        fig, axes = new_figure(1, 1, width=3.6, height=3.4)
+        fig, axes = new_figure(1, 1, width=4.8, height=3.4)
         ax = axes[0, 0]
         if ref.omega:
             plot_profiles(
