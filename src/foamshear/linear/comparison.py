@@ -165,8 +165,9 @@ def agreement_table(comparison: xr.Dataset, per_omega: bool = False) -> pd.DataF
         ``n_omega_resolved`` frequencies at which the time domain resolves Δ (both end bins'
         phases stable from cycle to cycle and moving by ≥ 10⁻³ A,
         `foamshear.linear._timedomain.RESOLVED` and ``AMPLITUDE_FLOOR``),
-        ``max_abs_Delta_diff_all`` over every ω, ``max_abs_delta_diff`` (rad, over ω and the
-        resolved bins), ``max_profile_diff`` (normalised units),
+        ``max_abs_Delta_diff_all`` over every ω, ``max_abs_delta_diff`` (rad, over the same
+        frequencies and the resolved bins) and ``max_abs_delta_diff_all`` (every ω, resolved
+        bins), ``max_profile_diff`` (normalised units, every ω and bin),
         ``max_G_rel_diff``, ``max_harmonic_ratio`` (|W₃|/|W₁| or |W₅|/|W₁|, whichever larger),
         ``t1_events`` (sum over the measured cycles of all runs), ``max_contacts_lost``,
         ``max_contacts_gained``,
@@ -190,7 +191,8 @@ def agreement_table(comparison: xr.Dataset, per_omega: bool = False) -> pd.DataF
                 "max_abs_Delta_diff": _max(dd),
                 "max_abs_Delta_diff_all": _max(np.abs(c["Delta_diff"].values)),
                 "rms_Delta_diff": float(np.sqrt(np.mean(dd**2))) if dd.size else float("nan"),
-                "max_abs_delta_diff": _max(c["delta_diff_max"].values),
+                "max_abs_delta_diff": _max(c["delta_diff_max"].values[ok]),
+                "max_abs_delta_diff_all": _max(c["delta_diff_max"].values),
                 "max_profile_diff": _max(c["profile_diff_max"].values),
                 "max_G_rel_diff": _max(c["G_rel_diff"].values),
                 "max_harmonic_ratio": _max(np.maximum(c["ratio3"].values, c["ratio5"].values)),

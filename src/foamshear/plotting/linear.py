@@ -196,6 +196,7 @@ def plot_profile_comparison(comparison: xr.Dataset, omega: float, ax: Axes | Non
         plot_velocity_profile(s, c["profile_td"].values[i], c["profile_td_err"].values[i], ax=ax,
                               label=f"A = {A:g}σ", marker=MARKERS[n % len(MARKERS)])  # fmt: skip
     ax.set_title(f"ω = {w[i]:.3g}")
+    ax.legend(loc="lower right", fontsize=6)
     return ax
 
 
