@@ -117,7 +117,9 @@ def _note(text: str) -> str:
 
 
 def _agree_class(agree: str) -> str:
-    return {"yes": "yes", "no": "no", "not measured": "missing"}.get(agree, "na")
+    return {"yes": "yes", "no": "no", "not measured": "missing", "inconclusive": "missing"}.get(
+        agree, "na"
+    )
 
 
 def _comparison_table(rows: list[dict[str, Any]]) -> str:
@@ -344,7 +346,7 @@ def render_report(results: dict[str, Any], base: Path) -> str:
     preset = results["preset"]
     comparison = results["comparison"]
     n_yes = sum(r["agree"] == "yes" for r in comparison)
-    n_judged = sum(r["agree"] in ("yes", "no", "not measured") for r in comparison)
+    n_judged = sum(r["agree"] in ("yes", "no", "not measured", "inconclusive") for r in comparison)
     ref = next(
         s
         for s in results["series"]
@@ -373,7 +375,9 @@ def render_report(results: dict[str, Any], base: Path) -> str:
         )
     parts += [
         "<h2>The paper's numbers (SPEC §6)</h2>",
-        f"<p>{n_yes} of {n_judged} comparisons agree within errors.  Paper values written "
+        f"<p>{n_yes} of {n_judged} comparisons agree within errors (“inconclusive”: the "
+        "measured uncertainty reaches zero, so the interval would agree with almost anything).  "
+        "Paper values written "
         "“≈ x” carry no error: they agree when the measured interval contains x.  ω_d and γ̇_c "
         "lie between two sampled values; their uncertainty is half that interval.  ω_p and n "
         "come from a least-squares fit of Δ(ω) (covariance scaled by χ²).  Experimental "

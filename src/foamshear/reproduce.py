@@ -571,6 +571,9 @@ def _comparison(preset: Preset, series: list[Series]) -> list[dict[str, Any]]:
         note: str = "",
         unit: str = "",
     ) -> None:
+        if agree == "yes" and math.isfinite(err) and err >= abs(value) > 0:
+            agree = "inconclusive"  # an interval that reaches zero agrees with almost anything
+            note = "; ".join(x for x in (note, "uncertainty >= |value|") if x and x != "ok")
         rows.append(
             {
                 "quantity": quantity,

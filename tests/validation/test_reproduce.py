@@ -87,7 +87,7 @@ def test_the_table_holds_the_values_computed_from_the_store(reproduced) -> None:
     measured = [r for r in results["comparison"] if r["value"] is not None]
     assert len(measured) >= 8
     for r in results["comparison"]:
-        assert r["agree"] in ("yes", "no", "not measured", "n/a")
+        assert r["agree"] in ("yes", "no", "not measured", "inconclusive", "n/a")
     # the HTML shows exactly these numbers, and the misses as misses
     text = (out / "report.html").read_text()
     table = text[text.index('<table class="comparison">') : text.index("</table>")]

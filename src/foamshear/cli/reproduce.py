@@ -65,7 +65,7 @@ def reproduce(
                 log=lambda line: console.print(line, highlight=False),
                 progress=update,
             )
-    agree = [r for r in results["comparison"] if r["agree"] in ("yes", "no", "not measured")]
+    agree = [r for r in results["comparison"] if r["agree"] != "n/a"]
     n_yes = sum(r["agree"] == "yes" for r in agree)
     console.print(
         f"reproduction '{name}' done in {time.perf_counter() - t0:.1f} s: {n_yes} of {len(agree)}"
