@@ -60,3 +60,14 @@ def test_phase_crossover_plot_shows_negative_values_on_a_symlog_axis() -> None:
     ax = pc.plot()  # type: ignore[attr-defined]
     assert ax.get_yscale() == "symlog"
     assert ax.get_ylim()[0] < 0
+
+
+def test_save_figure_keeps_dots_in_the_stem(tmp_path):
+    import matplotlib.pyplot as plt
+
+    from foamshear.plotting.analysis import save_figure
+
+    fig, _ax = plt.subplots()
+    paths = save_figure(fig, tmp_path / "profiles_0.03")
+    assert [p.name for p in paths] == ["profiles_0.03.pdf", "profiles_0.03.png"]
+    assert all(p.is_file() for p in paths)

@@ -76,10 +76,15 @@ def new_figure(
 
 
 def save_figure(fig: Figure, stem: Path | str) -> list[Path]:
-    """Write ``stem``.pdf and ``stem``.png; close the figure; return the two paths."""
+    """Write ``stem``.pdf and ``stem``.png; close the figure; return the two paths.
+
+    A stem may contain dots (``profiles_0.03``); a trailing ``.pdf`` or ``.png`` is dropped.
+    """
     stem = Path(stem)
+    if stem.suffix in (".pdf", ".png"):
+        stem = stem.with_suffix("")
     stem.parent.mkdir(parents=True, exist_ok=True)
-    paths = [stem.with_suffix(".pdf"), stem.with_suffix(".png")]
+    paths = [stem.with_name(stem.name + ".pdf"), stem.with_name(stem.name + ".png")]
     with plt.rc_context(_STYLE):
         for p in paths:
             fig.savefig(p)
