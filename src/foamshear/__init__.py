@@ -9,9 +9,9 @@ continuum theory (``foamshear.theory``), the analysis of runs and bubble-raft vi
 
 __version__ = "0.1.0"
 
-from foamshear.linear_response import LinearResponse, linear_response  # noqa: E402
-from foamshear.packing import Packing, make_packing  # noqa: E402
-from foamshear.simulation import Run, SimulationError, simulate_oscillatory, simulate_steady  # noqa: E402
+from foamshear.linear_response import LinearResponse, linear_response
+from foamshear.packing import Packing, make_packing
+from foamshear.simulation import Run, SimulationError, simulate_oscillatory, simulate_steady
 
 __all__ = [
     "LinearResponse",
