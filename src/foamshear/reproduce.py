@@ -249,7 +249,9 @@ PRESETS: dict[str, Preset] = {
         transient_cycles=5,
         n_phase=64,
         amplitude=0.8,
-        shear_rates=tuple(float(f"{v:.3g}") for v in _per_decade(2e-5, 0.1, 3)),
+        # 3 per decade from 2e-5; the next one, 0.1, drives the wall of N_t = 1280 at 4.8 sigma/tau
+        # and the run blows up (overlap runaway), so the flow curves stop at 0.049
+        shear_rates=tuple(float(f"{v:.3g}") for v in _per_decade(2e-5, 0.1, 3))[:-1],
         strain=1.0,
         min_time=300.0,
         n_samples=400,
