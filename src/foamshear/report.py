@@ -295,7 +295,26 @@ def _timings(results: dict[str, Any]) -> str:
         [(_esc(k.replace("_s", "").replace("_", " ")), ""), (format_value(v, digits=4), "num")]
         for k, v in t.items()
     ]
-    part = _table(["phase", "wall time (s)"], rows, "timings")
+    part = _table(["phase (this invocation)", "wall time (s)"], rows, "timings")
+    history = results.get("history") or []
+    if len(history) > 1 or (history and history[-1].get("runs_computed") == 0):
+        hrows = [
+            [
+                (_esc(h.get("created", "")), ""),
+                (_esc(h.get("preset", "")), ""),
+                (str(h.get("runs_computed", "")), "num"),
+                (_esc(f"{h.get('executor', '')} × {h.get('n_workers', '')}"), ""),
+                (format_value(h.get("sweep_s"), digits=4), "num"),
+                (format_value(h.get("total_s"), digits=4), "num"),
+            ]
+            for h in history
+        ]
+        part += "<p>Every invocation on this output directory (a resumed call only redraws):</p>"
+        part += _table(
+            ["when", "preset", "runs computed", "workers", "sweep (s)", "total (s)"],
+            hrows,
+            "history",
+        )
     erows = []
     for proto in ("oscillatory", "steady", "total"):
         v = e[proto]

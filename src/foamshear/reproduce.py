@@ -959,6 +959,14 @@ def reproduce(
         "linear_response_curve": linear_result
         and {"omega": linear_result["omega"], "Delta": linear_result["Delta"]},
         "timings": timings,
+        "history": _history(
+            out / "results.json",
+            preset.name,
+            timings,
+            len(result.completed),
+            result.n_workers,
+            result.executor,
+        ),
         "engine": engine,
         "figures": [str(p.relative_to(out)) for p in (*theory_paths, *sim_paths)],
     }
@@ -973,6 +981,36 @@ def reproduce(
     )
     say(f"  report: {report}")
     return json.loads((out / "results.json").read_text()) | {"report": str(report)}
+
+
+def _history(
+    previous: Path,
+    preset: str,
+    timings: dict[str, float],
+    computed: int,
+    workers: int,
+    executor: str,
+) -> list[dict[str, Any]]:
+    """The invocations of this output directory so far, this one last (wall times survive a
+    resumed call, which only redraws)."""
+    past: list[dict[str, Any]] = []
+    if previous.is_file():
+        try:
+            past = list(json.loads(previous.read_text()).get("history", []))
+        except (ValueError, AttributeError):
+            past = []
+    return [
+        *past,
+        {
+            "created": time.strftime("%Y-%m-%d %H:%M:%S"),
+            "preset": preset,
+            "runs_computed": computed,
+            "executor": executor,
+            "n_workers": workers,
+            "sweep_s": timings.get("sweep_s"),
+            "total_s": timings.get("total_s"),
+        },
+    ]
 
 
 def _write_ratios(path: Path, series: list[Series]) -> None:
