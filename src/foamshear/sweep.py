@@ -630,7 +630,13 @@ def run_point_task(
         packing = Packing.load(store.packing_dir(pkey) / "packing.gsd")
         if isinstance(point.run, OscillatoryConfig):
             checkpoint.parent.mkdir(exist_ok=True)
-            run = simulate_oscillatory(packing, checkpoint=checkpoint, **point.run.model_dump())
+            try:  # resumes from the checkpoint a killed attempt left (bit-identical)
+                run = simulate_oscillatory(packing, checkpoint=checkpoint, **point.run.model_dump())
+            except ValueError as exc:
+                if not (checkpoint.is_file() and "checkpoint" in str(exc)):
+                    raise
+                checkpoint.unlink()  # unreadable: start again from the packing
+                run = simulate_oscillatory(packing, checkpoint=checkpoint, **point.run.model_dump())
         else:
             run = simulate_steady(packing, **point.run.model_dump())
         analysis = analyse_run(run.dataset)

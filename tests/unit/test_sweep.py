@@ -240,3 +240,14 @@ def test_bad_run_options_are_one_line_errors(tmp_path) -> None:
         run_sweep(spec, tmp_path / "s", n_workers=0)
     with pytest.raises(ValueError, match="scheduler"):
         run_sweep(spec, tmp_path / "s", executor="local", scheduler="tcp://x:1")
+
+
+def test_an_unreadable_checkpoint_left_by_a_killed_run_is_discarded(tmp_path) -> None:
+    spec = SweepSpec.from_dict({**TINY, "oscillatory": {**TINY["oscillatory"], "omega": 0.3}})
+    (point,) = expand(spec)
+    store = Store(tmp_path / "s")
+    (store.root / "checkpoints").mkdir()
+    (store.root / "checkpoints" / f"{point.key}.npz").write_bytes(b"not a zip file")
+    result = run_sweep(spec, store, executor="local")
+    assert [r["status"] for r in result.results] == ["complete"]
+    assert not (store.root / "checkpoints" / f"{point.key}.npz").exists()
