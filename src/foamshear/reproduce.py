@@ -231,7 +231,8 @@ PRESETS: dict[str, Preset] = {
         amplitude=0.8,
         shear_rates=(3e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1),
         strain=1.0,
-        min_time=300.0,
+        # momentum crosses the gap in t ≈ ρL_y²/η ≈ 100 τ at L_y ≈ 24σ: several of those
+        min_time=600.0,
         n_samples=400,
         linear_omegas=tuple(float(v) for v in np.geomspace(1e-4, 1.0, 33)),
     ),
@@ -253,7 +254,9 @@ PRESETS: dict[str, Preset] = {
         # and the run blows up (overlap runaway), so the flow curves stop at 0.049
         shear_rates=tuple(float(f"{v:.3g}") for v in _per_decade(2e-5, 0.1, 3))[:-1],
         strain=1.0,
-        min_time=300.0,
+        # ρL_y²/η ≈ 0.44 · 48² / 2.5 ≈ 400 τ at L_y ≈ 48σ; 300 τ left the five fastest flow-curve
+        # runs drifting (FlowCurve flagged them non-stationary), so several crossing times
+        min_time=1500.0,
         n_samples=400,
         linear_omegas=tuple(float(v) for v in np.geomspace(1e-4, 1.0, 41)),
     ),
