@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from foamshear.study import local_log_slope, phase_metrics, sign_changes
+from foamshear.study import branch_jumps, local_log_slope, phase_metrics, sign_changes
 
 W = np.geomspace(1e-4, 1.0, 61)  # 15 points per decade, as the study's scans
 
@@ -113,6 +113,19 @@ def test_unbracketed_fit_is_reported_not_used():
     pm = phase_metrics(W, D, fit_range=(1e-3, 0.3))
     assert math.isnan(pm.n) and math.isnan(pm.omega_p)
     assert pm.fit_status != "ok"
+
+
+def test_a_2pi_unwrapping_jump_is_not_a_sign_change():
+    # Δ rises through zero once, then loses 2π at high ω (coarse bins: the unwrapping fails)
+    D = 10 * W - 0.02
+    D[W > 0.7] -= 2 * np.pi
+    zeros, dirs = sign_changes(W, D)
+    assert zeros.size == 1 and dirs.tolist() == [1]
+    jumps = branch_jumps(W, D)
+    assert jumps.size == 1 and 0.6 < jumps[0] < 0.8
+    pm = phase_metrics(W, D, fit_range=(1e-4, 0.5))
+    assert pm.omega_0 == pytest.approx(0.002, rel=0.02)
+    assert pm.Delta_min == pytest.approx(D[0]) and pm.branch_jumps.size == 1
 
 
 def test_bad_input_is_rejected():

@@ -114,13 +114,19 @@ def test_tables_and_per_scan_metrics(tiny):
 def test_figures_and_html(tiny):
     out, _, res = tiny
     names = sorted(p.name for p in res.figures)
-    assert names == ["crossovers.png", "delta_signed.png", "flow_curves.png", "slope_map.png"]
+    assert names == [
+        "crossovers.png",
+        "delta_signed.png",
+        "flow_curves.png",
+        "slope_map.png",
+        "slope_seeds.png",
+    ]
     for p in res.figures:
         assert p.is_file() and p.stat().st_size > 10_000
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     html = study_summary_html(res)
     assert html.startswith('<section class="foamshear-study">') and html.endswith("</section>")
-    assert html.count("data:image/png;base64,") == 4 and "<table" in html
+    assert html.count("data:image/png;base64,") == 5 and "<table" in html
     assert "<script" not in html and 'src="http' not in html
     assert (out / "run" / "study.html").read_text() == html
 
@@ -131,7 +137,7 @@ def test_results_reload_and_resume(tiny):
     pd.testing.assert_frame_equal(
         back.table("summary")[["n", "omega_p"]], res.table("summary")[["n", "omega_p"]]
     )
-    assert back.spec.name == "tiny" and len(back.figures) == 4
+    assert back.spec.name == "tiny" and len(back.figures) == 5
     again = run_study(spec, out / "run", figures=False)
     assert again.timings["linear"]["skipped"] == 4 and again.timings["sweep"]["run_now"] == 0
 

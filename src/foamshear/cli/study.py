@@ -62,6 +62,7 @@ def analyze(
     from foamshear.plotting.study import make_study_figures
     from foamshear.store import Store, StoreError
     from foamshear.study import StudyError, analyse_study, load_study, study_summary_html
+    from foamshear.study.html import summary_markdown
 
     try:
         spec = load_study(study, preset=preset)
@@ -77,5 +78,6 @@ def analyze(
     results.save(out)
     results.figures = make_study_figures(results, out / "figures")
     (out / "study.html").write_text(study_summary_html(results))
+    (out / "summary.md").write_text(summary_markdown(results))
     for p in results.figures:
         typer.echo(str(p))

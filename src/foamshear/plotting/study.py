@@ -27,6 +27,7 @@ __all__ = [
     "plot_flow_curves",
     "plot_signed_delta",
     "plot_slope_map",
+    "plot_slope_seeds",
     "plot_td_delta",
     "select_curves",
 ]
@@ -359,6 +360,53 @@ def plot_crossovers(results: StudyResults, x: str, quantity: str, ax: Axes | Non
     return ax
 
 
+def plot_slope_seeds(
+    results: StudyResults, law: str, ax: Axes | None = None, vmax: float = 8.0
+) -> Axes:
+    """Local slope d ln|Δ|/d ln ω of every seed (thin lines) and of the ensemble mean (thick)
+    at the reference packing for one damping law, with the paper's n ± error as a band; the
+    time-domain Δ(ω) of the same law (all amplitudes, markers) for comparison."""
+    from foamshear.study.phase import local_log_slope
+
+    ax = _axes(ax)
+    lin = results.curves.get("linear", {})
+    ref = {**results.spec.reference.config, "damping_law": law}
+    sel = [c for _, c in select_curves(lin, ref, "damping_law", fixed=("damping_law",))]
+    sel = [c for c in sel if c["damping_law"] == law][:1]
+    rv = results.spec.reference
+    ax.axhspan(rv.n - rv.n_err, rv.n + rv.n_err, color="0.85", lw=0, label="paper n")
+    ax.axhline(1.0, color="0.6", lw=0.6, ls=":")
+    for c in sel:
+        w = np.asarray(c["omega"], float)
+        for k, sl in enumerate(c["slope_seeds"]):
+            d = np.asarray(c["Delta_seeds"][k], float)
+            y = np.asarray(sl, float)
+            ax.plot(w, np.where(d > 0, y, np.nan), "-", color="C0", lw=0.6, alpha=0.6,
+                    label="seeds, Δ > 0" if k == 0 else None)  # fmt: skip
+            ax.plot(w, np.where(d < 0, y, np.nan), "-", color="C3", lw=0.6, alpha=0.6,
+                    label="seeds, Δ < 0" if k == 0 else None)  # fmt: skip
+        ax.plot(w, c["slope_mean"], "-", color="k", lw=1.3, label="ensemble mean")
+        ax.set_title(f"{law}, φ={c['phi']:g}, N={c['n_total']} ({len(c['seeds'])} seeds)",
+                     fontsize=8)  # fmt: skip
+    same = [(k, sel[0][k]) for k in ("n_total", "phi", "damping") if sel and k in sel[0]]
+    tds = [v for v in results.curves.get("td", {}).values()
+           if v["damping_law"] == law and all(_close(v.get(k), x) for k, x in same)]  # fmt: skip
+    if not sel and not tds:
+        ax.text(0.5, 0.5, f"{law}: no data", transform=ax.transAxes, ha="center")
+    for i, c in enumerate(tds):
+        w = np.asarray(c["omega"], float)
+        if w.size >= 2:
+            ax.plot(w, local_log_slope(w, np.asarray(c["Delta"], float)), MARKERS[i % 9],
+                    color=f"C{(i + 2) % 10}", ms=3.5, mfc="none",
+                    label=f"time domain A={c['amplitude']:g} seed={c['seed']}")  # fmt: skip
+    ax.set_xscale("log")
+    ax.set_ylim(-1.5, vmax)
+    ax.set_xlabel(r"$\omega$ ($\tau^{-1}$)")
+    ax.set_ylabel(r"$d\ln|\Delta|/d\ln\omega$")
+    _legend(ax, fontsize=5.5, loc="upper right")
+    return ax
+
+
 def _save(fig: Figure, path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     with figure_style():
@@ -371,7 +419,8 @@ def make_study_figures(results: StudyResults, out: str | Path) -> list[Path]:
     """Write the study's PNG figures under ``out``; return their paths.
 
     ``delta_signed.png`` (signed Δ: damping laws, φ, N_t, time domain), ``slope_map.png``
-    (local slope per law against φ, and against N_t), ``flow_curves.png`` (one panel per law),
+    (local slope per law against φ, and against N_t), ``slope_seeds.png`` (local slope of each
+    seed and of the time-domain runs, per law), ``flow_curves.png`` (one panel per law),
     ``crossovers.png`` (n, ω_p, ω₀, ω_d against φ and against N_t, per law).
     """
     out = Path(out)
@@ -412,6 +461,11 @@ def make_study_figures(results: StudyResults, out: str | Path) -> list[Path]:
         f"{ref.get('damping_law')} law, φ = {ref.get('phi')}: size", fontsize=8
     )
     paths.append(_save(fig, out / "slope_map.png"))
+
+    fig, axes = new_figure(1, 3, width=8.4, height=3.0)
+    for a, law in zip(axes.flat, _LAWS, strict=True):
+        plot_slope_seeds(results, law, a)
+    paths.append(_save(fig, out / "slope_seeds.png"))
 
     fig, axes = new_figure(1, 3, width=7.6, height=2.8)
     for a, law in zip(axes.flat, _LAWS, strict=True):

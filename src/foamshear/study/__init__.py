@@ -12,6 +12,7 @@ HTML fragment; `study_summary_html` builds that fragment from `StudyResults`.
 `analyse_study`          analyse what a store already holds (nothing is run)
 `StudyResults`           the tables and curves; ``save``/``load`` a directory
 `sign_changes`           where a signed Δ(ω) changes sign, and in which direction
+`branch_jumps`           where Δ(ω) jumps by > π (phase unwrapping, not a zero)
 `local_log_slope`        d ln|Δ|/d ln ω, NaN where a zero of Δ lies in the stencil
 `phase_metrics`          the above, ω_p and n by the paper's construction, and variants
 `study_summary_html`     self-contained HTML fragment (table + embedded PNG figures)
@@ -19,7 +20,13 @@ HTML fragment; `study_summary_html` builds that fragment from `StudyResults`.
 """
 
 from foamshear.study.html import study_summary_html
-from foamshear.study.phase import PhaseMetrics, local_log_slope, phase_metrics, sign_changes
+from foamshear.study.phase import (
+    PhaseMetrics,
+    branch_jumps,
+    local_log_slope,
+    phase_metrics,
+    sign_changes,
+)
 from foamshear.study.results import StudyResults
 from foamshear.study.run import analyse_study, run_study
 from foamshear.study.spec import (
@@ -43,6 +50,7 @@ __all__ = [
     "StudyResults",
     "StudySpec",
     "analyse_study",
+    "branch_jumps",
     "expand_linear",
     "load_study",
     "local_log_slope",

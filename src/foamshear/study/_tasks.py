@@ -22,7 +22,8 @@ __all__: list[str] = []
 def linear_task(store_root: str, params: dict[str, Any]) -> dict[str, Any]:
     """Compute one scan (``LinearScan.params()``) and write its record; skip it if complete.
 
-    Returns ``{"key", "status": "complete" | "skipped" | "failed", "error"?, "wall_time_s"?}``.
+    Returns ``{"key", "status": "complete" | "skipped" | "failed", "error"?, "wall_time_s"?,
+    "cpu_time_s"?}`` (the CPU time of the task's process: its own cost under a shared load).
     """
     from foamshear.linear_response import linear_response
     from foamshear.packing import Packing
@@ -34,6 +35,7 @@ def linear_task(store_root: str, params: dict[str, Any]) -> dict[str, Any]:
     pkey = state_key({"packing": params["packing"]})
     started = time.strftime("%Y-%m-%dT%H:%M:%S")
     t0 = time.perf_counter()
+    c0 = time.process_time()
     try:
         if store.status(pkey, "packings") != "complete":
             perr = store.error(pkey, "packings") or {}
@@ -49,6 +51,7 @@ def linear_task(store_root: str, params: dict[str, Any]) -> dict[str, Any]:
             particles=False,
         )
         wall = time.perf_counter() - t0
+        cpu = time.process_time() - c0
         ds = lr.dataset
         y_over = (lr.y / lr.Ly).tolist()
         analysis = {
@@ -70,6 +73,7 @@ def linear_task(store_root: str, params: dict[str, Any]) -> dict[str, Any]:
             "n_detached": int(ds.attrs["n_detached"]),
             "packing_attrs": dict(packing.attrs),
             "wall_time_s": wall,
+            "cpu_time_s": cpu,
         }
         with store.transaction("records", key) as tmp:
             lr.save(tmp / "lr.nc")
@@ -89,7 +93,7 @@ def linear_task(store_root: str, params: dict[str, Any]) -> dict[str, Any]:
         info = {"error": f"{type(exc).__name__}: {message}", "started": started}
         store.write_error(key, {**params, "key": key, "packing_key": pkey}, info)
         return {"key": key, "status": "failed", "error": info["error"]}
-    return {"key": key, "status": "complete", "wall_time_s": wall}
+    return {"key": key, "status": "complete", "wall_time_s": wall, "cpu_time_s": cpu}
 
 
 def _list(values: Any) -> list[float | None]:

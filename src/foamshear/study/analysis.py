@@ -138,6 +138,11 @@ def _profile_shape(
     return out
 
 
+def _variant_names(cfg: AnalysisConfig) -> list[str]:
+    """Names of the sensitivity fits of `phase_metrics` for this analysis configuration."""
+    return ["m_free", "smooth", *[f"range_{r[0]:g}_{r[1]:g}" for r in cfg.fit_ranges]]
+
+
 # ------------------------------------------------------------------------------------------------
 # Linear scans
 # ------------------------------------------------------------------------------------------------
@@ -156,7 +161,8 @@ def linear_tables(
     ensemble_table : DataFrame
         One row per configuration: ``label``, `CONFIG_KEYS`, ``groups``, ``n_seeds`` (complete
         scans), ``n_failed``, mean and std over seeds of ``pressure``, ``n_rattlers``, ``omega_0``,
-        ``Delta_min``, ``n``, ``omega_p``, ``omega_d`` (``*_mean``, ``*_std``) with the count of
+        ``Delta_min``, ``n``, ``omega_p``, ``omega_d`` (and its variants) and of the sensitivity
+        fits ``<variant>_n``, ``<variant>_omega_p`` (``*_mean``, ``*_std``) with the count of
         seeds where each is defined (``*_count``), the fraction of seeds with a sign change, and
         the metrics of the ensemble-mean Δ(ω) (``ens_*``).
     curves : dict
@@ -202,14 +208,17 @@ def linear_tables(
             n_interior=a.get("n_interior"),
             Ly=a.get("Ly"),
             wall_time_s=a.get("wall_time_s"),
+            cpu_time_s=a.get("cpu_time_s"),
             **shape,
             **{
                 k: v
                 for k, v in sc.items()
-                if k not in ("variants", "sign_changes", "sign_directions", "fit_range")
+                if k
+                not in ("variants", "sign_changes", "sign_directions", "branch_jumps", "fit_range")
             },
             sign_changes=";".join(f"{v:.4g}" for v in sc["sign_changes"]),
             n_sign_changes=len(sc["sign_changes"]),
+            branch_jumps=";".join(f"{v:.4g}" for v in sc["branch_jumps"]),
             **{f"{name}_{k}": v[k] for name, v in sc["variants"].items() for k in ("n", "omega_p")},
         )
         rows.append(row)
@@ -226,6 +235,7 @@ def linear_tables(
         *[_tau_name(t) for t in cfg.taus],
         "static_below",
         "omega_d_qs",
+        *[f"{name}_{k}" for name in _variant_names(cfg) for k in ("n", "omega_p")],
     )
     for col in stats:
         if col not in table:
@@ -428,7 +438,14 @@ def timedomain_tables(
                 {
                     k: v
                     for k, v in sc.items()
-                    if k not in ("variants", "sign_changes", "sign_directions", "fit_range")
+                    if k
+                    not in (
+                        "variants",
+                        "sign_changes",
+                        "sign_directions",
+                        "branch_jumps",
+                        "fit_range",
+                    )
                 }
             )
             crow["sign_changes"] = ";".join(f"{v:.4g}" for v in sc["sign_changes"])
@@ -657,6 +674,13 @@ def _match_flow(flow: pd.DataFrame, row: pd.Series, form: str = "wall") -> tuple
     return float(chosen["gamma_dot_c"]), str(chosen["label"])
 
 
+def _same(column: pd.Series, value: Any) -> np.ndarray:
+    """Elementwise equality of a configuration column with a value (floats by isclose)."""
+    if isinstance(value, str):
+        return np.asarray(column == value)
+    return np.isclose(column.astype(float), float(value))
+
+
 def _agree(value: float, ref: float, factor: float) -> bool | None:
     if not math.isfinite(value):
         return None
@@ -668,6 +692,7 @@ def summary_table(
     td_curves: pd.DataFrame,
     flow_curves: pd.DataFrame,
     ref: ReferenceValues,
+    scans: pd.DataFrame | None = None,
 ) -> pd.DataFrame:
     """One row per configuration (linear-response ensembles, time-domain curves), with γ̇_c
     matched from the flow curves, ω_p/ω_c and ω_d/ω_c (ω_c = 2πγ̇_c), beside the paper's row.
@@ -676,7 +701,8 @@ def summary_table(
     n ± spread and n_ref ± n_err overlap (spread: std over seeds, or the fit error for a single
     curve); ``omega_p_agrees``, ``omega_d_agrees`` if within a factor ``ref.factor`` of the
     paper's value; ``gamma_dot_c_agrees`` if within that factor of the paper's range.  None where
-    the measured value is not defined.
+    the measured value is not defined.  With the per-scan table ``scans``, ``n_seeds_in_range``
+    counts the seeds whose own n lies within n_ref ± n_err.
     """
     rows: list[dict[str, Any]] = [
         {
@@ -696,10 +722,16 @@ def summary_table(
         spread = e.get("n_std", _NAN)
         if not math.isfinite(spread) if isinstance(spread, float) else True:
             spread = e.get("ens_n_err", _NAN)
+        in_range = _NAN
+        if scans is not None and not scans.empty:
+            match = np.logical_and.reduce([_same(scans[k], e[k]) for k in CONFIG_KEYS])
+            mine = scans[(scans["status"] == "complete") & match]
+            in_range = int((np.abs(mine["n"].astype(float) - ref.n) <= ref.n_err).sum())
         rows.append(
             {
                 "source": "linear response",
                 "label": e["label"],
+                "n_seeds_in_range": in_range,
                 **{k: e[k] for k in CONFIG_KEYS},
                 "n_seeds": e["n_seeds"],
                 "n_failed": e["n_failed"],

@@ -12,7 +12,7 @@ import pandas as pd
 
 from foamshear.study.results import StudyResults
 
-__all__ = ["SUMMARY_COLUMNS", "format_summary", "study_summary_html"]
+__all__ = ["SUMMARY_COLUMNS", "format_summary", "study_summary_html", "summary_markdown"]
 
 #: Columns of the summary table shown in the fragment and in docs/study.md: (column, heading).
 SUMMARY_COLUMNS = (
@@ -24,6 +24,7 @@ SUMMARY_COLUMNS = (
     ("omega_0", "ω₀ (Δ: − → +)"),
     ("Delta_min", "Δ_min (rad)"),
     ("n", "n"),
+    ("n_seeds_in_range", "n in paper's range"),
     ("omega_p", "ω_p"),
     ("omega_d", "ω_d"),
     ("omega_d_tau0.1", "ω_d (τ=0.1)"),
@@ -71,9 +72,11 @@ def format_summary(summary: pd.DataFrame) -> pd.DataFrame:
             "rattlers": _fmt(get("n_rattlers")),
             "ω₀ (Δ: − → +)": _pm(get("omega_0"), get("omega_0_std")),
             "Δ_min (rad)": _fmt(get("Delta_min")),
-            "n": _pm(get("n"), get("n_spread")),
-            "ω_p": _pm(get("omega_p"), get("omega_p_std")),
-            "ω_d": _pm(get("omega_d"), get("omega_d_std")),
+            "n": _pm(get("n"), get("n_spread")) + _of(get("n_count"), get("n_seeds")),
+            "n in paper's range": _of(get("n_seeds_in_range"), get("n_seeds"), always=True),
+            "ω_p": _pm(get("omega_p"), get("omega_p_std")) + _of(get("n_count"), get("n_seeds")),
+            "ω_d": _pm(get("omega_d"), get("omega_d_std"))
+            + _of(get("omega_d_count"), get("n_seeds")),
             "ω_d (τ=0.1)": _pm(get("omega_d_tau0.1"), get("omega_d_tau0.1_std")),
             "ω_d (vs f₀)": _pm(get("omega_d_qs"), get("omega_d_qs_std")),
             "γ̇_c": _fmt(get("gamma_dot_c")),
@@ -84,6 +87,17 @@ def format_summary(summary: pd.DataFrame) -> pd.DataFrame:
         }
         rows.append(cells)
     return pd.DataFrame(rows, columns=[h for _, h in SUMMARY_COLUMNS])
+
+
+def _of(count: Any, total: Any, always: bool = False) -> str:
+    """ " [k/N]" when a mean over seeds uses k < N of them (or ``always``); "" otherwise."""
+    try:
+        k, n = int(count), int(total)
+    except (TypeError, ValueError):
+        return ""
+    if n <= 1 or (k >= n and not always):
+        return "" if not always else ("–" if n <= 1 else f"{k}/{n}")
+    return f"{k}/{n}" if always else f" [{k}/{n}]"
 
 
 def _bool(v: Any) -> bool | None:
@@ -173,4 +187,138 @@ def study_summary_html(results: StudyResults) -> str:
             f'style="max-width:100%"><figcaption>{html.escape(p.stem)}</figcaption></figure>'
         )
     parts.append("</section>")
+    return "\n".join(parts)
+
+
+def _md(df: pd.DataFrame) -> str:
+    head = "| " + " | ".join(str(c) for c in df.columns) + " |"
+    rule = "|" + "|".join(" --- " for _ in df.columns) + "|"
+    body = [
+        "| " + " | ".join(str(v).replace("|", "/") for v in row) + " |"
+        for row in df.itertuples(index=False)
+    ]
+    return "\n".join([head, rule, *body])
+
+
+def _cells(df: pd.DataFrame, cols: list[tuple[str, str]]) -> pd.DataFrame:
+    out = pd.DataFrame({h: [_fmt(v) for v in df[c]] for c, h in cols if c in df})
+    return out
+
+
+def summary_markdown(results: StudyResults) -> str:
+    """The study's tables as Markdown (for docs/study.md): the summary, the sensitivity of n and
+    ω_p to the fit (per configuration, means over seeds), the time domain against the linear
+    response, the flow curves, and the packings (pressure, rattlers, unjammed ones)."""
+    parts = []
+    summary = results.table("summary")
+    if not summary.empty:
+        parts += ["### Summary", "", _md(format_summary(summary)), ""]
+    ens = results.table("linear_ensemble")
+    if not ens.empty:
+        names = ["m_free", "smooth"] + [
+            f"range_{r[0]:g}_{r[1]:g}" for r in results.spec.analysis.fit_ranges
+        ]
+        cols = [("label", "configuration"), ("n_mean", "n"), ("omega_p_mean", "ω_p")]
+        for nm in names:
+            cols += [(f"{nm}_n_mean", f"n [{nm}]"), (f"{nm}_omega_p_mean", f"ω_p [{nm}]")]
+        done = ens[ens["n_seeds"] > 0]
+        parts += [
+            "### Sensitivity of n and ω_p to the construction (means over seeds)",
+            "",
+            _md(_cells(done, cols)),
+            "",
+        ]
+    td = results.table("td_curves")
+    if not td.empty:
+        cols = [
+            ("label", "time-domain curve"),
+            ("n_omega", "ω points"),
+            ("omega_0", "ω₀"),
+            ("n", "n"),
+            ("omega_p", "ω_p"),
+            ("lr_omega_0", "ω₀ (linear)"),
+            ("lr_n", "n (linear)"),
+            ("lr_omega_p", "ω_p (linear)"),
+            ("omega_d_tau0.1", "ω_d (τ=0.1)"),
+            ("max_abs_diff_lr", "max|Δ−Δ_lin|"),
+            ("t1_events", "T1"),
+            ("wall_time_s", "wall (s)"),
+        ]
+        parts += ["### Time domain against the linear response", "", _md(_cells(td, cols)), ""]
+    runs = results.table("td_runs")
+    if not runs.empty:
+        cols = [
+            ("damping_law", "law"),
+            ("seed", "seed"),
+            ("amplitude", "A"),
+            ("omega", "ω"),
+            ("Delta", "Δ"),
+            ("Delta_cycle_spread", "cycle spread"),
+            ("Delta_lr", "Δ (linear)"),
+            ("t1_events", "T1"),
+            ("wall_time_s", "wall (s)"),
+        ]
+        parts += [
+            "### Time-domain runs",
+            "",
+            _md(_cells(runs.sort_values(["damping_law", "seed", "amplitude", "omega"]), cols)),
+            "",
+        ]
+    flow = results.table("flow_curves")
+    if not flow.empty:
+        cols = [
+            ("label", "flow curve"),
+            ("form", "stress"),
+            ("gamma_dot_c", "γ̇_c"),
+            ("status", "status"),
+            ("bracket_low", "bracket low"),
+            ("bracket_high", "bracket high"),
+            ("alpha", "α"),
+            ("lowest_rate", "lowest γ̇"),
+            ("stress_at_lowest", "Σ there"),
+            ("low_slope", "low-rate slope"),
+            ("plateau", "plateau"),
+            ("hb_yield", "HB Σ_y"),
+            ("hb_n", "HB n"),
+            ("n_usable", "points"),
+            ("n_nonstationary", "non-stat."),
+        ]
+        parts += ["### Flow curves", "", _md(_cells(flow, cols)), ""]
+    sens = results.table("flow_sensitivity")
+    if not sens.empty:
+        w = sens[sens["form"] == "wall"].pivot_table(
+            index="label", columns="n_high", values="gamma_dot_c", aggfunc="first"
+        )
+        w.columns = [f"n_high={c}" for c in w.columns]
+        w = w.reset_index()
+        parts += [
+            "### γ̇_c (wall stress) against the number of power-law points",
+            "",
+            _md(_cells(w, [(c, c) for c in w.columns])),
+            "",
+        ]
+    pk = results.table("packings")
+    if not pk.empty:
+        pk = pk.copy()
+        pk["unjammed"] = (
+            pk.get("error", pd.Series([""] * len(pk)))
+            .fillna("")
+            .astype(str)
+            .str.contains("unjammed")
+        )
+        g = pk.groupby(["n_total", "phi", "aspect"], as_index=False).agg(
+            seeds=("seed", "count"),
+            made=("status", lambda s: int((s == "complete").sum())),
+            unjammed=("unjammed", "sum"),
+            pressure=("pressure", "mean"),
+            pressure_min=("pressure", "min"),
+            pressure_max=("pressure", "max"),
+            rattlers=("n_rattlers", "mean"),
+        )
+        parts += [
+            "### Packings (distance to jamming)",
+            "",
+            _md(_cells(g, [(c, c) for c in g.columns])),
+            "",
+        ]
     return "\n".join(parts)

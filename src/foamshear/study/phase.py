@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from foamshear.analysis import PhaseCrossover
 
-__all__ = ["PhaseMetrics", "local_log_slope", "phase_metrics", "sign_changes"]
+__all__ = ["PhaseMetrics", "branch_jumps", "local_log_slope", "phase_metrics", "sign_changes"]
 
 
 def _sorted_arrays(omega: ArrayLike, Delta: ArrayLike) -> tuple[NDArray[Any], NDArray[Any]]:
@@ -44,11 +44,31 @@ def _sorted_arrays(omega: ArrayLike, Delta: ArrayLike) -> tuple[NDArray[Any], ND
     return w, d
 
 
-def sign_changes(omega: ArrayLike, Delta: ArrayLike) -> tuple[NDArray[Any], NDArray[Any]]:
+def branch_jumps(
+    omega: ArrayLike, Delta: ArrayLike, max_jump: float = math.pi
+) -> NDArray[np.float64]:
+    """Frequencies where Δ drops by more than ``max_jump`` between consecutive finite samples.
+
+    Δ is a phase unwrapped along y from the top bin; when neighbouring bins differ by more than
+    π (coarse bins at high ω) the unwrapping is ambiguous and Δ(ω), which grows with ω, falls
+    back by ≈ 2π.  A smooth Δ(ω) sampled at 10–20 points per decade does not fall by π between
+    two samples, so such a drop is a branch change of the phase, not physics.  Returns the
+    geometric mean of the two frequencies of each drop [1/τ].
+    """
+    w, d = _sorted_arrays(omega, Delta)
+    ok = np.flatnonzero(np.isfinite(d))
+    jumps = np.flatnonzero(np.diff(d[ok]) < -max_jump)
+    return np.sqrt(w[ok[jumps]] * w[ok[jumps + 1]])
+
+
+def sign_changes(
+    omega: ArrayLike, Delta: ArrayLike, max_jump: float = math.pi
+) -> tuple[NDArray[Any], NDArray[Any]]:
     """Where Δ(ω) changes sign.
 
-    Between consecutive finite, non-zero samples of opposite sign, the zero of Δ interpolated
-    linearly in ln ω:
+    Between consecutive finite, non-zero samples of opposite sign (unless Δ drops by more than
+    ``max_jump`` there: that is a `branch_jumps` of the phase, not a zero), the zero of Δ
+    interpolated linearly in ln ω:
 
         ln ω* = ln ω_i + Δ_i/(Δ_i − Δ_{i+1}) · (ln ω_{i+1} − ln ω_i),
 
@@ -71,7 +91,7 @@ def sign_changes(omega: ArrayLike, Delta: ArrayLike) -> tuple[NDArray[Any], NDAr
     w, d = _sorted_arrays(omega, Delta)
     ok = np.flatnonzero(np.isfinite(d) & (d != 0))
     ws, ds = w[ok], d[ok]
-    flips = np.flatnonzero(np.sign(ds[:-1]) != np.sign(ds[1:]))
+    flips = np.flatnonzero((np.sign(ds[:-1]) != np.sign(ds[1:])) & (np.diff(ds) >= -max_jump))
     x0, x1 = np.log(ws[flips]), np.log(ws[flips + 1])
     frac = ds[flips] / (ds[flips] - ds[flips + 1])
     at = np.exp(x0 + frac * (x1 - x0))
@@ -133,6 +153,10 @@ class PhaseMetrics:
         Frequencies [1/τ] (ascending), signed Δ [rad], local slope d ln|Δ|/d ln ω.
     sign_changes, sign_directions : ndarray
         Zeros of Δ(ω) [1/τ] and their direction (+1: − → + with increasing ω).
+    branch_jumps : ndarray
+        Where Δ drops by more than π between samples (`branch_jumps`: phase unwrapping, not a
+        zero); ``Delta_min``, ``omega_min`` and ``fraction_negative`` only count the samples
+        below the first one.
     omega_0 : float
         The highest-frequency − → + sign change [1/τ]: above it (up to the next change) Δ > 0;
         NaN if Δ never goes from negative to positive.
@@ -164,6 +188,7 @@ class PhaseMetrics:
     slope: NDArray[np.float64]
     sign_changes: NDArray[np.float64]
     sign_directions: NDArray[np.int_]
+    branch_jumps: NDArray[np.float64]
     omega_0: float
     Delta_min: float
     omega_min: float
@@ -208,6 +233,7 @@ class PhaseMetrics:
         }
         out["sign_changes"] = [float(v) for v in self.sign_changes]
         out["sign_directions"] = [int(v) for v in self.sign_directions]
+        out["branch_jumps"] = [float(v) for v in self.branch_jumps]
         out["fit_range"] = list(self.fit_range)
         out["variants"] = {
             k: {kk: _plain(vv) for kk, vv in v.items()} for k, v in self.variants.items()
@@ -272,8 +298,10 @@ def phase_metrics(
     w, d = _sorted_arrays(omega, Delta)
     slope = local_log_slope(w, d)
     zeros, dirs = sign_changes(w, d)
+    jumps = branch_jumps(w, d)
     up = zeros[dirs > 0]
-    neg = np.isfinite(d) & (d < 0)
+    below = w < jumps[0] if jumps.size else np.ones(w.shape, bool)
+    neg = np.isfinite(d) & (d < 0) & below
     i_min = int(np.nanargmin(np.where(neg, d, np.inf))) if np.any(neg) else -1
     fr = (float(fit_range[0]), float(fit_range[1]))
     pc, status = _crossover(w, d, fr, m, "sharp", min_points)
@@ -320,7 +348,8 @@ def phase_metrics(
         omega_0=float(up[-1]) if up.size else nan,
         Delta_min=float(d[i_min]) if i_min >= 0 else nan,
         omega_min=float(w[i_min]) if i_min >= 0 else nan,
-        fraction_negative=float(np.count_nonzero(neg)) / w.size,
+        fraction_negative=float(np.count_nonzero(neg)) / max(int(np.count_nonzero(below)), 1),
+        branch_jumps=jumps,
         n=n,
         n_err=n_err,
         omega_p=omega_p,

@@ -113,7 +113,7 @@ def analyse_study(spec: StudySpec, store: Store, with_linear: bool = True) -> St
     lin, ens, lin_curves = analysis.linear_tables(store, scans, cfg)
     td_runs, td_curves, td_data = analysis.timedomain_tables(store, points, cfg, with_linear)
     fl_points, fl_curves, fl_sens, fl_data = analysis.flow_tables(store, points, cfg)
-    summary = analysis.summary_table(ens, td_curves, fl_curves, spec.reference)
+    summary = analysis.summary_table(ens, td_curves, fl_curves, spec.reference, lin)
     return StudyResults(
         spec=spec,
         tables={
@@ -272,6 +272,9 @@ def run_study(
         results.figures = make_study_figures(results, out / "figures")
         timings["figures"] = {"wall_s": time.perf_counter() - t0}
         (out / "study.html").write_text(study_summary_html(results))
+    from foamshear.study.html import summary_markdown
+
+    (out / "summary.md").write_text(summary_markdown(results))
     timings["total_wall_s"] = time.perf_counter() - t_start
     results.timings = timings
     results.save(out)
