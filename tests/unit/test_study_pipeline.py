@@ -61,6 +61,12 @@ shear_rate = [0.1, 0.03, 0.003]
 strain = 0.5
 min_time = 40.0
 n_samples = 40
+[[sweep.grid]]
+[sweep.grid.steady]
+shear_rate = 0.1
+strain = 0.5
+min_time = 60.0
+n_samples = 40
 """
 
 
@@ -90,7 +96,11 @@ def test_summary_table_has_finite_entries(tiny):
     assert math.isfinite(wall["gamma_dot_c"]) and wall["status"] == "ok"
     # both stress components and the wall stress of every steady run are in the points table
     pts = res.table("flow_points")
-    assert len(pts) == 3 and np.all(np.isfinite(pts[["wall", "xy", "yx"]].to_numpy(float)))
+    assert len(pts) == 4 and np.all(np.isfinite(pts[["wall", "xy", "yx"]].to_numpy(float)))
+    # two runs at γ̇ = 0.1: the curve takes the longer one
+    fast = pts[np.isclose(pts["shear_rate"], 0.1)].sort_values("min_time")
+    assert fast["used"].tolist() == [False, True] and fast["t_end"].tolist() == [40.0, 60.0]
+    assert int(flow[flow["form"] == "wall"]["n_runs"].iloc[0]) == 3
     # the wall feels the x-momentum flux sigma_xy (SPEC §3), to within the sampling noise
     np.testing.assert_allclose(pts["xy"], pts["wall"], rtol=0.15)
 
@@ -108,7 +118,7 @@ def test_tables_and_per_scan_metrics(tiny):
     # the curves behind the figures
     c = next(iter(res.curves["linear"].values()))
     assert len(c["omega"]) == 19 and len(c["Delta_seeds"]) == 2
-    assert res.timings["linear"]["n"] == 4 and res.timings["sweep"]["n"] == 5
+    assert res.timings["linear"]["n"] == 4 and res.timings["sweep"]["n"] == 6
 
 
 def test_figures_and_html(tiny):
@@ -118,6 +128,7 @@ def test_figures_and_html(tiny):
         "crossovers.png",
         "delta_signed.png",
         "flow_curves.png",
+        "scaling.png",
         "slope_map.png",
         "slope_seeds.png",
     ]
@@ -126,7 +137,7 @@ def test_figures_and_html(tiny):
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     html = study_summary_html(res)
     assert html.startswith('<section class="foamshear-study">') and html.endswith("</section>")
-    assert html.count("data:image/png;base64,") == 5 and "<table" in html
+    assert html.count("data:image/png;base64,") == 6 and "<table" in html
     assert "<script" not in html and 'src="http' not in html
     assert (out / "run" / "study.html").read_text() == html
 
@@ -137,7 +148,7 @@ def test_results_reload_and_resume(tiny):
     pd.testing.assert_frame_equal(
         back.table("summary")[["n", "omega_p"]], res.table("summary")[["n", "omega_p"]]
     )
-    assert back.spec.name == "tiny" and len(back.figures) == 5
+    assert back.spec.name == "tiny" and len(back.figures) == 6
     again = run_study(spec, out / "run", figures=False)
     assert again.timings["linear"]["skipped"] == 4 and again.timings["sweep"]["run_now"] == 0
 

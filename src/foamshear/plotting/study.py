@@ -24,7 +24,9 @@ __all__ = [
     "SYMLOG_THRESHOLD",
     "make_study_figures",
     "plot_crossovers",
+    "plot_damping_scaling",
     "plot_flow_curves",
+    "plot_gap_scaling",
     "plot_signed_delta",
     "plot_slope_map",
     "plot_slope_seeds",
@@ -155,36 +157,62 @@ def plot_signed_delta(
     return ax
 
 
-def plot_td_delta(results: StudyResults, ax: Axes | None = None) -> Axes:
-    """Time-domain Δ(ω) (markers, per amplitude, law and seed; error bars: the cycle-to-cycle
-    spread) and the linear response of the same packing at the same ω (dotted lines)."""
+def plot_td_delta(
+    results: StudyResults,
+    ax: Axes | None = None,
+    vary: str = "amplitude",
+    title: str | None = None,
+) -> Axes:
+    """Time-domain Δ(ω) (markers; error bars: the cycle-to-cycle spread) and the linear response
+    of the same packing at the same ω (dotted lines).
+
+    ``vary="amplitude"``: the contact-law curves of the reference seed at every amplitude;
+    ``vary="law_seed"``: every curve at the largest amplitude (damping laws and seeds).
+    """
     ax = _axes(ax)
-    for i, (label, c) in enumerate(results.curves.get("td", {}).items()):
+    td = list(results.curves.get("td", {}).items())
+    if vary == "amplitude":
+        law = results.spec.reference.config.get("damping_law", "contact")
+        seeds = sorted({c["seed"] for _, c in td if c["damping_law"] == law})
+        td = [(k, c) for k, c in td if c["damping_law"] == law and seeds and c["seed"] == seeds[0]]
+        td.sort(key=lambda kc: kc[1]["amplitude"])
+    else:
+        a_max = max((c["amplitude"] for _, c in td), default=0.0)
+        td = [(k, c) for k, c in td if _close(c["amplitude"], a_max)]
+    for i, (_, c) in enumerate(td):
         w = np.asarray(c["omega"], float)
         if w.size == 0:
             continue
-        d = np.asarray(c["Delta"], float)
-        e = np.asarray(c.get("Delta_cycle_spread", c["Delta_err"]), float)
-        lr = np.asarray(c["Delta_lr"], float)
+        order = np.argsort(w)
+        w = w[order]
+        d = np.asarray(c["Delta"], float)[order]
+        e = np.asarray(c.get("Delta_cycle_spread", c["Delta_err"]), float)[order]
+        lr = np.asarray(c["Delta_lr"], float)[order]
         col = f"C{i % 10}"
+        name = (
+            f"A={c['amplitude']:g}σ"
+            if vary == "amplitude"
+            else f"{c['damping_law']} seed {c['seed']}"
+        )
         ax.errorbar(
             w,
             d,
             yerr=np.where(np.isfinite(e), e, 0),
-            fmt=MARKERS[i % len(MARKERS)],
+            fmt=MARKERS[i % len(MARKERS)] + "-",
             color=col,
             ms=3.5,
             capsize=1.5,
-            label=label.replace(" b*=2", ""),
+            lw=0.7,
+            label=name,
         )
-        ax.plot(w, lr, ":", color=col, lw=0.9)
+        ax.plot(w, lr, ":", color=col, lw=1.0)
     _log_if_positive(ax, "x")
     ax.set_yscale("symlog", linthresh=SYMLOG_THRESHOLD, linscale=0.6)
     ax.axhline(0.0, color="0.5", lw=0.6)
     ax.set_xlabel(r"$\omega$ ($\tau^{-1}$)")
     ax.set_ylabel(r"$\Delta$ (rad, symlog)")
-    ax.set_title("time domain (markers) vs linear response (dotted)", fontsize=8)
-    _legend(ax, fontsize=5.5, loc="upper left")
+    ax.set_title(title or "time domain (markers) vs linear response (dotted)", fontsize=8)
+    _legend(ax, fontsize=6, loc="upper left")
     return ax
 
 
@@ -263,8 +291,9 @@ def plot_slope_map(
 def plot_flow_curves(
     results: StudyResults, law: str, ax: Axes | None = None, forms: Sequence[str] = ("xy", "yx")
 ) -> Axes:
-    """Σ(γ̇) of every flow curve of one damping law: σ_xy filled, σ_yx open (SPEC §3), one
-    colour per (φ, N_t); γ̇_c of the wall stress by the 10 % rule marked by a vertical tick."""
+    """Σ(γ̇) of every flow curve of one damping law: σ_xy filled, σ_yx open (SPEC §3), the wall
+    stress dashed, × non-stationary, one colour per (φ, N_t); γ̇_c of the wall stress by the 10 %
+    rule marked by a vertical tick."""
     ax = _axes(ax)
     flows = [(k, c) for k, c in results.curves.get("flow", {}).items() if c["damping_law"] == law]
     flows.sort(key=lambda kc: (kc[1]["n_total"], kc[1]["phi"]))
@@ -291,6 +320,8 @@ def plot_flow_curves(
                 label=name if j == 0 else None,
             )
             ax.plot(gd[~st], s[~st], "x", color=col, ms=4)
+        if "wall" in c and "wall" not in forms:
+            ax.plot(gd, np.asarray(c["wall"], float), "--", color=col, lw=0.6, alpha=0.8)
         g = c.get("wall_gamma_dot_c")
         if g is not None and np.isfinite(g):
             ax.axvline(g, color=col, lw=0.6, ls="--", ymax=0.12)
@@ -298,8 +329,8 @@ def plot_flow_curves(
     _log_if_positive(ax, "y")
     ax.set_xlabel(r"$\dot\gamma$ ($\tau^{-1}$)")
     ax.set_ylabel(r"$\Sigma$ ($\epsilon/\sigma^2$)")
-    ax.set_title(f"{law}: σ_xy filled, σ_yx open, × non-stationary", fontsize=7.5)
-    _legend(ax, fontsize=6, loc="upper left")
+    ax.set_title(f"{law} law", fontsize=8)
+    _legend(ax, fontsize=5.5, loc="upper left")
     return ax
 
 
@@ -339,8 +370,9 @@ def plot_crossovers(results: StudyResults, x: str, quantity: str, ax: Axes | Non
         "omega_p": (rv.omega_p,) * 2,
         "omega_d": (rv.omega_d,) * 2,
     }
-    if quantity in paper:
-        lo, hi = paper[quantity]
+    key = "omega_d" if quantity.startswith("omega_d") else quantity
+    if key in paper:
+        lo, hi = paper[key]
         if hi > lo:
             ax.axhspan(lo, hi, color="0.8", alpha=0.6, lw=0, label="paper")
         else:
@@ -349,13 +381,19 @@ def plot_crossovers(results: StudyResults, x: str, quantity: str, ax: Axes | Non
         _log_if_positive(ax, "y")
     if x == "n_total":
         _log_if_positive(ax, "x")
+        vals = sorted(set(ens[x].astype(int)))
+        ax.set_xticks(vals, [str(v) for v in vals], minor=False)
+        ax.set_xticks([], minor=True)
     names = {
         "n": "n (paper's construction)",
         "omega_p": r"$\omega_p$",
         "omega_0": r"$\omega_0$ ($\Delta$: $-\to+$)",
         "omega_d": r"$\omega_d$",
     }
-    ax.set_ylabel(names.get(quantity, quantity))
+    label = names.get(key, quantity)
+    if quantity.startswith("omega_d_tau"):
+        label += f" (τ = {quantity.removeprefix('omega_d_tau')})"
+    ax.set_ylabel(label)
     ax.set_xlabel({"phi": r"$\phi$", "n_total": r"$N_t$"}.get(x, x.replace("_", " ")))
     return ax
 
@@ -381,29 +419,148 @@ def plot_slope_seeds(
         for k, sl in enumerate(c["slope_seeds"]):
             d = np.asarray(c["Delta_seeds"][k], float)
             y = np.asarray(sl, float)
-            ax.plot(w, np.where(d > 0, y, np.nan), "-", color="C0", lw=0.6, alpha=0.6,
-                    label="seeds, Δ > 0" if k == 0 else None)  # fmt: skip
-            ax.plot(w, np.where(d < 0, y, np.nan), "-", color="C3", lw=0.6, alpha=0.6,
-                    label="seeds, Δ < 0" if k == 0 else None)  # fmt: skip
+            ax.plot(
+                w,
+                np.where(d > 0, y, np.nan),
+                "-",
+                color="C0",
+                lw=0.6,
+                alpha=0.6,
+                label="seeds, Δ > 0" if k == 0 else None,
+            )
+            ax.plot(
+                w,
+                np.where(d < 0, y, np.nan),
+                "-",
+                color="C3",
+                lw=0.6,
+                alpha=0.6,
+                label="seeds, Δ < 0" if k == 0 else None,
+            )
         ax.plot(w, c["slope_mean"], "-", color="k", lw=1.3, label="ensemble mean")
-        ax.set_title(f"{law}, φ={c['phi']:g}, N={c['n_total']} ({len(c['seeds'])} seeds)",
-                     fontsize=8)  # fmt: skip
+        ax.set_title(
+            f"{law}, φ={c['phi']:g}, N={c['n_total']} ({len(c['seeds'])} seeds)", fontsize=8
+        )
     same = [(k, sel[0][k]) for k in ("n_total", "phi", "damping") if sel and k in sel[0]]
-    tds = [v for v in results.curves.get("td", {}).values()
-           if v["damping_law"] == law and all(_close(v.get(k), x) for k, x in same)]  # fmt: skip
+    tds = [
+        v
+        for v in results.curves.get("td", {}).values()
+        if v["damping_law"] == law and all(_close(v.get(k), x) for k, x in same)
+    ]
     if not sel and not tds:
         ax.text(0.5, 0.5, f"{law}: no data", transform=ax.transAxes, ha="center")
     for i, c in enumerate(tds):
         w = np.asarray(c["omega"], float)
         if w.size >= 2:
-            ax.plot(w, local_log_slope(w, np.asarray(c["Delta"], float)), MARKERS[i % 9],
-                    color=f"C{(i + 2) % 10}", ms=3.5, mfc="none",
-                    label=f"time domain A={c['amplitude']:g} seed={c['seed']}")  # fmt: skip
+            ax.plot(
+                w,
+                local_log_slope(w, np.asarray(c["Delta"], float)),
+                MARKERS[i % 9],
+                color=f"C{(i + 2) % 10}",
+                ms=3.5,
+                mfc="none",
+                label=f"time domain A={c['amplitude']:g} seed={c['seed']}",
+            )
     ax.set_xscale("log")
     ax.set_ylim(-1.5, vmax)
     ax.set_xlabel(r"$\omega$ ($\tau^{-1}$)")
     ax.set_ylabel(r"$d\ln|\Delta|/d\ln\omega$")
     _legend(ax, fontsize=5.5, loc="upper right")
+    return ax
+
+
+def _family(results: StudyResults, law: str, free: Sequence[str]) -> Any:
+    """Ensemble rows of one law matching the reference configuration except the keys ``free``."""
+    ens = results.table("linear_ensemble")
+    if ens.empty:
+        return ens
+    ref = reference_config(results.curves.get("linear", {}), results.spec.reference.config)
+    sel = ens[(ens["damping_law"] == law) & (ens["n_seeds"] > 0)]
+    for k, v in ref.items():
+        if k not in free and k != "damping_law" and k in sel:
+            sel = sel[[_close(a, v) for a in sel[k]]]
+    return sel
+
+
+def plot_gap_scaling(results: StudyResults, law: str = "contact", ax: Axes | None = None) -> Axes:
+    """ω₀, ω_p and ω_d (largest τ) against the gap L_y (sizes and aspect ratios of one law at the
+    reference φ and b*), mean ± std over seeds, with a 1/L_y guide and ω_s = √(G₀/ρ)/L_y."""
+    ax = _axes(ax)
+    sel = _family(results, law, ("n_total", "aspect"))
+    if sel.empty:
+        return ax
+    sel = sel.sort_values("Ly_mean")
+    taus = results.spec.analysis.taus
+    wd = f"omega_d_tau{max(taus):g}" if taus else "omega_d"
+    ly = sel["Ly_mean"].to_numpy(float)
+    for i, (q, name) in enumerate(
+        (
+            ("omega_0", r"$\omega_0$"),
+            ("omega_p", r"$\omega_p$"),
+            (wd, r"$\omega_d$"),
+            ("omega_s", r"$\omega_s$"),
+        )
+    ):
+        y = sel[f"{q}_mean"].to_numpy(float)
+        e = sel[f"{q}_std"].to_numpy(float)
+        ax.errorbar(
+            ly,
+            y,
+            yerr=np.where(np.isfinite(e), e, 0),
+            fmt=MARKERS[i] + "-",
+            color=f"C{i}",
+            capsize=2,
+            ms=3.5,
+            label=name,
+        )
+    if ly.size:
+        x = np.array([ly.min() * 0.9, ly.max() * 1.1])
+        y0 = float(np.nanmean(sel["omega_p_mean"].to_numpy(float) * ly))
+        ax.plot(x, y0 / x, "k:", lw=0.8, label=r"$\propto 1/L_y$")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"gap $L_y$ ($\sigma$)")
+    ax.set_ylabel(r"frequency ($\tau^{-1}$)")
+    ax.set_title(f"{law}: sizes and aspect ratios", fontsize=8)
+    _legend(ax, fontsize=6)
+    return ax
+
+
+def plot_damping_scaling(
+    results: StudyResults, law: str = "contact", ax: Axes | None = None
+) -> Axes:
+    """ω₀ and ω_p against b* (one law at the reference packing), with the Kelvin–Voigt
+    prediction ω_p^KV = G₀/η₀ of the same packings."""
+    ax = _axes(ax)
+    sel = _family(results, law, ("damping",)).sort_values("damping")
+    if sel.empty:
+        return ax
+    b = sel["damping"].to_numpy(float)
+    for i, (q, name) in enumerate(
+        (
+            ("omega_0", r"$\omega_0$"),
+            ("omega_p", r"$\omega_p$"),
+            ("omega_p_kv", r"$G_0/\eta_0$ (KV $\omega_p$)"),
+        )
+    ):
+        y = sel[f"{q}_mean"].to_numpy(float)
+        e = sel[f"{q}_std"].to_numpy(float)
+        ax.errorbar(
+            b,
+            y,
+            yerr=np.where(np.isfinite(e), e, 0),
+            fmt=MARKERS[i] + "-",
+            color=f"C{i}",
+            capsize=2,
+            ms=3.5,
+            label=name,
+        )
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"$b^*$")
+    ax.set_ylabel(r"frequency ($\tau^{-1}$)")
+    ax.set_title(f"{law}: damping", fontsize=8)
+    _legend(ax, fontsize=6)
     return ax
 
 
@@ -421,13 +578,14 @@ def make_study_figures(results: StudyResults, out: str | Path) -> list[Path]:
     ``delta_signed.png`` (signed Δ: damping laws, φ, N_t, time domain), ``slope_map.png``
     (local slope per law against φ, and against N_t), ``slope_seeds.png`` (local slope of each
     seed and of the time-domain runs, per law), ``flow_curves.png`` (one panel per law),
+    ``scaling.png`` (ω₀, ω_p, ω_d against the gap L_y and against b*, contact law),
     ``crossovers.png`` (n, ω_p, ω₀, ω_d against φ and against N_t, per law).
     """
     out = Path(out)
     lin = results.curves.get("linear", {})
     ref = reference_config(lin, results.spec.reference.config)
     paths = []
-    fig, axes = new_figure(2, 2, width=7.2, height=5.8)
+    fig, axes = new_figure(2, 3, width=10.0, height=5.8)
     ax = axes.flat
     plot_signed_delta(select_curves(lin, ref, "damping_law"), ax[0], legend_key="damping_law")
     ax[0].set_title("damping laws (reference packing)", fontsize=8)
@@ -439,7 +597,33 @@ def make_study_figures(results: StudyResults, out: str | Path) -> list[Path]:
         select_curves(lin, ref, "n_total", fixed=("damping_law",)), ax[2], legend_key="n_total"
     )
     ax[2].set_title(f"{ref.get('damping_law')} law: system size", fontsize=8)
-    plot_td_delta(results, ax[3])
+    plot_signed_delta(
+        select_curves(lin, ref, "bin_height", fixed=("damping_law",)),
+        ax[3],
+        legend_key="bin_height",
+    )
+    ax[3].set_title(f"{ref.get('damping_law')} law: bin height (σ)", fontsize=8)
+    plot_td_delta(
+        results,
+        ax[4],
+        "amplitude",
+        f"{ref.get('damping_law')}: time domain (markers), linear (dotted)",
+    )
+    plot_td_delta(results, ax[5], "law_seed", "largest A: laws and seeds")
+    fails = results.table("linear_ensemble")
+    if not fails.empty and "n_seeds" in fails:
+        gone = fails[(fails["n_seeds"] == 0) & (fails["n_failed"] > 0)]
+        if not gone.empty:
+            phis = ", ".join(sorted({f"{v:g}" for v in gone["phi"]}))
+            ax[1].text(
+                0.98,
+                0.03,
+                f"φ = {phis}: no jammed packing",
+                transform=ax[1].transAxes,
+                ha="right",
+                fontsize=6.5,
+                color="C3",
+            )
     paths.append(_save(fig, out / "delta_signed.png"))
 
     by_law = {
@@ -472,8 +656,15 @@ def make_study_figures(results: StudyResults, out: str | Path) -> list[Path]:
         plot_flow_curves(results, law, a)
     paths.append(_save(fig, out / "flow_curves.png"))
 
+    fig, axes = new_figure(1, 2, width=7.0, height=2.8)
+    plot_gap_scaling(results, "contact", axes[0, 0])
+    plot_damping_scaling(results, "contact", axes[0, 1])
+    paths.append(_save(fig, out / "scaling.png"))
+
     fig, axes = new_figure(2, 4, width=8.4, height=4.6)
-    for j, q in enumerate(("n", "omega_p", "omega_0", "omega_d")):
+    taus = results.spec.analysis.taus
+    wd = f"omega_d_tau{max(taus):g}" if taus else "omega_d"
+    for j, q in enumerate(("n", "omega_p", "omega_0", wd)):
         plot_crossovers(results, "phi", q, axes[0, j])
         plot_crossovers(results, "n_total", q, axes[1, j])
     _legend(axes[0, 0], fontsize=6)

@@ -40,6 +40,7 @@ __all__ = [
     "STRESS_FORMS",
     "config_label",
     "flow_tables",
+    "gap_scales",
     "linear_tables",
     "summary_table",
     "timedomain_tables",
@@ -78,6 +79,38 @@ def config_label(row: dict[str, Any] | pd.Series) -> str:
 
 def _floats(values: Sequence[Any]) -> np.ndarray:
     return np.array([_NAN if v is None else float(v) for v in values], dtype=float)
+
+
+def gap_scales(
+    omega: np.ndarray,
+    G_storage: np.ndarray,
+    G_loss: np.ndarray,
+    n_interior: int,
+    Lx: float,
+    Ly: float,
+) -> dict[str, float]:
+    """Kelvin–Voigt scales of a packing from its apparent modulus at the lowest frequency.
+
+    With G₀ = G′(ω_min), η₀ = G″(ω_min)/ω_min (the gap's quasi-static modulus and viscosity,
+    `foamshear.linear_response`), ρ = N_interior m/(L_x L_y):
+
+        ω_s = √(G₀/ρ)/L_y,   ω_l = η₀/(ρ L_y²),   ω_p^KV = G₀/η₀   (SPEC §4).
+
+    Returns ``G0`` [ε/σ²], ``eta0`` [ετ/σ²], ``rho`` [m/σ²], ``omega_s``, ``omega_l``,
+    ``omega_p_kv`` [1/τ] (NaN where G₀ or η₀ is not positive).
+    """
+    i = int(np.argmin(omega))
+    G0, eta0 = float(G_storage[i]), float(G_loss[i]) / float(omega[i])
+    rho = float(n_interior) / (float(Lx) * float(Ly))
+    ok = G0 > 0 and eta0 > 0
+    return {
+        "G0": G0,
+        "eta0": eta0,
+        "rho": rho,
+        "omega_s": math.sqrt(G0 / rho) / Ly if G0 > 0 else _NAN,
+        "omega_l": eta0 / (rho * Ly**2) if eta0 > 0 else _NAN,
+        "omega_p_kv": G0 / eta0 if ok else _NAN,
+    }
 
 
 def _tau_name(t: float) -> str:
@@ -199,7 +232,15 @@ def linear_tables(
         Delta = _floats(a["Delta"])
         pm = phase_metrics(omega, Delta, cfg.fit_range, cfg.m, cfg.min_points, cfg.fit_ranges)
         shape = _profile_shape(omega, a["y_over_Ly"], a["profile"], cfg.tau, cfg.taus)
+        scales = gap_scales(
+            omega, _floats(a["G_storage"]), _floats(a["G_loss"]), a["n_interior"], a["Lx"], a["Ly"]
+        )
         sc = pm.scalars()
+        for k in ("omega_0", "omega_p"):
+            scales[f"{k}_over_omega_s"] = sc[k] / scales["omega_s"] if sc[k] is not None else _NAN
+        tau_d = _tau_name(max(cfg.taus)) if cfg.taus else "omega_d"
+        scales["omega_d_over_omega_s"] = shape.get(tau_d, _NAN) / scales["omega_s"]
+        row.update(**scales)
         row.update(
             pressure=pa.get("pressure", _NAN),
             n_rattlers=pa.get("n_rattlers", _NAN),
@@ -235,6 +276,15 @@ def linear_tables(
         *[_tau_name(t) for t in cfg.taus],
         "static_below",
         "omega_d_qs",
+        "Ly",
+        "G0",
+        "eta0",
+        "omega_s",
+        "omega_l",
+        "omega_p_kv",
+        "omega_0_over_omega_s",
+        "omega_p_over_omega_s",
+        "omega_d_over_omega_s",
         *[f"{name}_{k}" for name in _variant_names(cfg) for k in ("n", "omega_p")],
     )
     for col in stats:
@@ -485,8 +535,6 @@ _FLOW_CURVE_KEYS = (
     "seed",
     "damping",
     "damping_law",
-    "strain",
-    "min_time",
 )
 
 
@@ -518,10 +566,13 @@ def flow_tables(
     Returns
     -------
     points_table : DataFrame
-        Per steady run: curve keys, ``shear_rate``, ``status``, ``wall_time_s``, ``steps``,
-        ``n_samples`` (after the transient) and per stress form the mean after the transient
-        (``<form>``), its block-average error (``<form>_err``, 10 blocks) and, where the form's
-        flow curve could be analysed, its stationarity (``<form>_stationary``).
+        Per steady run: curve keys, ``shear_rate``, ``strain``, ``min_time``, ``t_end`` (its
+        duration [τ]), ``status``, ``wall_time_s``, ``steps``, ``n_samples`` (after the
+        transient), per stress form the mean after the transient (``<form>``), its block-average
+        error (``<form>_err``, 10 blocks) and, where the form's flow curve could be analysed,
+        its stationarity (``<form>_stationary``); ``wall_over_xy`` (1 in a steady state of a
+        momentum-conserving law), and ``used``: a curve takes, at each shear rate, the longest
+        run (several run lengths may be given for the same rate).
     curves_table : DataFrame
         Per (curve, stress form): ``label``, keys, ``form``, ``gamma_dot_c``, ``status``,
         ``bracket_low``/``high``, ``alpha`` (high-rate exponent), Herschel–Bulkley ``hb_yield``,
@@ -548,6 +599,9 @@ def flow_tables(
         info: dict[str, Any] = {
             **dict(zip(_FLOW_CURVE_KEYS, keys, strict=True)),
             "shear_rate": p.value("shear_rate"),
+            "strain": p.value("strain"),
+            "min_time": p.value("min_time"),
+            "t_end": max(p.value("strain") / p.value("shear_rate"), p.value("min_time")),
             "status": status,
             "key": p.key,
         }
@@ -564,6 +618,7 @@ def flow_tables(
                 vals = series[form].values[keep]
                 mean, err = block_average(vals, 10) if vals.size >= 10 else (_NAN, _NAN)
                 info[form], info[f"{form}_err"] = mean, err
+            info["wall_over_xy"] = info["wall"] / info["xy"] if info["xy"] else _NAN
         else:
             info["error"] = (store.error(p.key) or {}).get("error", status)
         by_curve[keys].append((p, series, info))
@@ -572,7 +627,18 @@ def flow_tables(
     for keys, members in sorted(by_curve.items(), key=lambda kv: repr(kv[0])):
         kd = dict(zip(_FLOW_CURVE_KEYS, keys, strict=True))
         label = config_label(kd) + f" seed={int(kd['seed'])}"
-        runs = [s for _, s, _ in members if s is not None]
+        # one run per shear rate: the longest (a steady state needs time as well as strain)
+        best: dict[float, tuple[float, xr.Dataset, dict[str, Any]]] = {}
+        for _, series_, info_ in members:
+            info_["used"] = False
+            if series_ is None:
+                continue
+            rate = float(info_["shear_rate"])
+            if rate not in best or info_["t_end"] > best[rate][0]:
+                best[rate] = (float(info_["t_end"]), series_, info_)
+        for _, _, info_ in best.values():
+            info_["used"] = True
+        runs = [v[1] for v in best.values()]
         wall = float(
             np.nansum(
                 [_NAN if i.get("wall_time_s") is None else i["wall_time_s"] for _, _, i in members]
@@ -607,7 +673,7 @@ def flow_tables(
                 fc.stationary,
                 fc.usable,
             )
-            for info in (i for _, _, i in members):
+            for info in (i for _, _, i in members if i.get("used")):
                 j = np.flatnonzero(np.isclose(gd, info["shear_rate"]))
                 if j.size:
                     info[f"{form}_stationary"] = bool(st[j[0]])
@@ -698,11 +764,12 @@ def summary_table(
     matched from the flow curves, ω_p/ω_c and ω_d/ω_c (ω_c = 2πγ̇_c), beside the paper's row.
 
     Agreement columns (the rule, documented in docs/study.md): ``n_agrees`` if the intervals
-    n ± spread and n_ref ± n_err overlap (spread: std over seeds, or the fit error for a single
-    curve); ``omega_p_agrees``, ``omega_d_agrees`` if within a factor ``ref.factor`` of the
-    paper's value; ``gamma_dot_c_agrees`` if within that factor of the paper's range.  None where
-    the measured value is not defined.  With the per-scan table ``scans``, ``n_seeds_in_range``
-    counts the seeds whose own n lies within n_ref ± n_err.
+    n ± s and n_ref ± n_err overlap (s: the standard error of the mean over the seeds with a
+    defined n, or the fit error for a single curve); ``omega_p_agrees``, ``omega_d_agrees`` if
+    within a factor ``ref.factor`` of the paper's value; ``gamma_dot_c_agrees`` if within that
+    factor of the paper's range.  None where the measured value is not defined.  With the
+    per-scan table ``scans``, ``n_seeds_in_range`` counts the seeds whose own n lies within
+    n_ref ± n_err.
     """
     rows: list[dict[str, Any]] = [
         {
@@ -755,6 +822,12 @@ def summary_table(
                 "omega_d_tau0.1": e.get("omega_d_tau0.1_mean", _NAN),
                 "omega_d_tau0.1_std": e.get("omega_d_tau0.1_std", _NAN),
                 "static_below": e.get("static_below_mean", _NAN),
+                "Ly": e.get("Ly_mean", _NAN),
+                "omega_s": e.get("omega_s_mean", _NAN),
+                "omega_p_kv": e.get("omega_p_kv_mean", _NAN),
+                "omega_p_over_omega_s": e.get("omega_p_over_omega_s_mean", _NAN),
+                "omega_0_over_omega_s": e.get("omega_0_over_omega_s_mean", _NAN),
+                "omega_d_over_omega_s": e.get("omega_d_over_omega_s_mean", _NAN),
                 "omega_d_qs": e.get("omega_d_qs_mean", _NAN),
                 "omega_d_qs_std": e.get("omega_d_qs_std", _NAN),
                 "gamma_dot_c": gdc,
@@ -798,6 +871,9 @@ def summary_table(
         if r["source"] == "paper" or not math.isfinite(r["n"]):
             return None
         s = r["n_spread"] if math.isfinite(r["n_spread"]) else 0.0
+        k = r.get("n_count", 1)
+        if r["source"] == "linear response" and math.isfinite(k) and k > 1:
+            s /= math.sqrt(k)  # the standard error of the mean over seeds
         return bool(abs(r["n"] - ref.n) <= ref.n_err + s)
 
     table["n_agrees"] = table.apply(n_agree, axis=1)
