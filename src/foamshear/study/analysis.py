@@ -722,7 +722,8 @@ def flow_tables(
 # Summary
 # ------------------------------------------------------------------------------------------------
 def _match_flow(flow: pd.DataFrame, row: pd.Series, form: str = "wall") -> tuple[float, str]:
-    """γ̇_c of the flow curve with the same law, φ, b* (same N_t preferred) and its label."""
+    """γ̇_c of the flow curve with the same law, φ, b*, aspect and size ratio (same N_t
+    preferred, else the largest) and its label; the bin height does not enter a flow curve."""
     if flow.empty or "gamma_dot_c" not in flow:
         return _NAN, ""
     f = flow[
@@ -730,6 +731,8 @@ def _match_flow(flow: pd.DataFrame, row: pd.Series, form: str = "wall") -> tuple
         & (flow["damping_law"] == row["damping_law"])
         & np.isclose(flow["phi"], row["phi"])
         & np.isclose(flow["damping"], row["damping"])
+        & np.isclose(flow["aspect"], row["aspect"])
+        & np.isclose(flow["size_ratio"], row["size_ratio"])
     ]
     if f.empty:
         return _NAN, ""
