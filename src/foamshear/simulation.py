@@ -812,7 +812,11 @@ def simulate_steady(
     strain : float
         Total strain γ̇ t_end at least (> 0).
     min_time : float
-        Least duration [τ] (≥ 0).
+        Least duration [τ] (≥ 0).  Momentum crosses the gap in t ≈ ρL_y²/η (η ≈ 1.2 b at
+        φ = 0.86): ≈ 100 τ at N_t = 320, ≈ 400 τ at N_t = 1280.  The default 300 τ suits the
+        small systems; at the paper's size give ≳ 1500 τ, or the fastest runs are still drifting
+        (measured: with 300 τ the five fastest of twelve flow-curve runs at N_t = 1280 failed
+        ``FlowCurve``'s stationarity test, with 1500 τ none did).
     integrator : {"gear", "verlet"}
     dt : float, optional
         Step [τ]; default 0.8 × the stability limit.
