@@ -360,8 +360,11 @@ def _figure(path: Path, caption: str) -> str:
     )
 
 
-def render_report(results: dict[str, Any], base: Path) -> str:
-    """The report's HTML text; figure paths in ``results["figures"]`` are relative to ``base``."""
+def render_report(results: dict[str, Any], base: Path, study_html: str | None = None) -> str:
+    """The report's HTML text; figure paths in ``results["figures"]`` are relative to ``base``.
+
+    ``study_html`` (`foamshear.study.study_summary_html`) adds the phase study as a section.
+    """
     preset = results["preset"]
     comparison = results["comparison"]
     n_yes = sum(r["agree"] == "yes" for r in comparison)
@@ -409,6 +412,11 @@ def render_report(results: dict[str, Any], base: Path) -> str:
         "<h2>Frequency-domain linear response (an addition)</h2>",
         _linear(results.get("linear_response")),
     ]
+    if study_html:
+        parts += [
+            "<h2>What controls the low-frequency phase and γ̇_c: the phase study</h2>",
+            study_html,
+        ]
     cal = results.get("calibration") or {}
     if cal.get("status") == "ok":
         rng = cal.get("ranges", {})
@@ -452,11 +460,14 @@ def render_report(results: dict[str, Any], base: Path) -> str:
 
 
 def write_report(
-    path: str | os.PathLike[str], results: dict[str, Any], base: str | os.PathLike[str]
+    path: str | os.PathLike[str],
+    results: dict[str, Any],
+    base: str | os.PathLike[str],
+    study_html: str | None = None,
 ) -> Path:
     """Write the self-contained report to ``path`` (atomically) and return it."""
     path = Path(path)
-    text = render_report(results, Path(base))
+    text = render_report(results, Path(base), study_html=study_html)
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(text, encoding="utf-8")
     os.replace(tmp, path)

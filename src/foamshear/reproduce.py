@@ -807,6 +807,7 @@ def reproduce(
     linear: bool = True,
     log: Log | None = None,
     progress: Callable[[int, int, dict[str, Any]], None] | None = None,
+    study: str | os.PathLike[str] | None = None,
 ) -> dict[str, Any]:
     """Run (or resume) a reproduction and write its figures, ``results.json`` and ``report.html``.
 
@@ -825,6 +826,9 @@ def reproduce(
         ``log(line)`` for progress messages (default: silent).
     progress : callable, optional
         Per-point progress of the sweep (`run_sweep`).
+    study : path, optional
+        Output directory of a ``foamshear study run`` (`foamshear.study`); its summary (tables and
+        figures, `foamshear.study.study_summary_html`) becomes a section of the report.
 
     Returns
     -------
@@ -975,7 +979,12 @@ def reproduce(
     }
     write_json(out / "results.json.tmp", results)
     os.replace(out / "results.json.tmp", out / "results.json")
-    report = write_report(out / "report.html", results, out)
+    study_html = None
+    if study is not None:
+        from foamshear.study import StudyResults, study_summary_html
+
+        study_html = study_summary_html(StudyResults.load(study))
+    report = write_report(out / "report.html", results, out, study_html=study_html)
     results["report"] = str(report)
     say(
         f"  engine: {engine['total']['steps']:.3g} steps in {engine['total']['engine_wall_s']:.1f}"

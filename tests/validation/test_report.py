@@ -126,3 +126,12 @@ def test_report_is_self_contained_escaped_and_shows_misses(tmp_path) -> None:
     assert len(images) == 1 and base64.b64decode(images[0])[:8] == b"\x89PNG\r\n\x1a\n"
     assert not re.search(r"""(src|href)\s*=\s*["']?(https?:)?//""", text)
     assert "Fig. 12" in text  # its caption
+
+
+def test_report_includes_the_phase_study_when_given(tmp_path) -> None:
+    results = _results("figures/none.png")
+    without = render_report(results, tmp_path)
+    assert "the phase study" not in without
+    text = render_report(results, tmp_path, study_html='<table id="study-table"></table>')
+    assert "What controls the low-frequency phase" in text
+    assert '<table id="study-table"></table>' in text

@@ -33,6 +33,10 @@ def reproduce(
     linear: Annotated[
         bool, typer.Option("--linear/--no-linear", help="add the frequency-domain response")
     ] = True,
+    study: Annotated[
+        Path | None,
+        typer.Option(help="output folder of 'foamshear study run': add the study to the report"),
+    ] = None,
 ) -> None:
     """Reproduce the paper: runs, analysis, figures 2-6 and 11-13, and an offline HTML report.
 
@@ -64,6 +68,7 @@ def reproduce(
                 linear=linear,
                 log=lambda line: console.print(line, highlight=False),
                 progress=update,
+                study=study,
             )
     agree = [r for r in results["comparison"] if r["agree"] != "n/a"]
     n_yes = sum(r["agree"] == "yes" for r in agree)
