@@ -517,22 +517,9 @@ def simulate_oscillatory(
 
     n_samples = cycles * n_phase
     n_cycles_total = transient_cycles + cycles
-    buf: dict[str, NDArray[Any]] = {
-        "ux": np.zeros((n_samples, bins.n_bins)),
-        "ux_rms": np.zeros((n_samples, bins.n_bins)),
-        "vx": np.zeros((n_samples, bins.n_bins)),
-        "vx_rms": np.zeros((n_samples, bins.n_bins)),
-        "stress": np.zeros((n_samples, 3, 2, 2)),
-        "wall_force_top": np.zeros((n_samples, 2)),
-        "wall_force_bottom": np.zeros((n_samples, 2)),
-        "n_contacts": np.zeros(n_samples, np.int64),
-        "energy_elastic": np.zeros(n_samples),
-        "energy_kinetic": np.zeros(n_samples),
-        "wall_work": np.zeros(n_samples),
-        "dissipated": np.zeros(n_samples),
-        "t1": np.zeros(n_cycles_total, np.int64),
-        "cycle_pos": np.zeros((2, packing.n_total, 2)),
-    }
+    buf = _sample_buffers(n_samples, bins.n_bins)
+    buf["t1"] = np.zeros(n_cycles_total, np.int64)
+    buf["cycle_pos"] = np.zeros((2, packing.n_total, 2))
     if record_positions:
         buf["positions"] = np.zeros((n_samples, packing.n_total, 2))
     buf["cycle_pos"][0] = engine.positions
@@ -626,6 +613,24 @@ def simulate_oscillatory(
         }
     )
     return Run(ds)
+
+
+def _sample_buffers(n_samples: int, n_bins: int) -> dict[str, NDArray[Any]]:
+    """Zeroed arrays for the samples that `_store_sample` fills (one row per sample)."""
+    return {
+        "ux": np.zeros((n_samples, n_bins)),
+        "ux_rms": np.zeros((n_samples, n_bins)),
+        "vx": np.zeros((n_samples, n_bins)),
+        "vx_rms": np.zeros((n_samples, n_bins)),
+        "stress": np.zeros((n_samples, 3, 2, 2)),
+        "wall_force_top": np.zeros((n_samples, 2)),
+        "wall_force_bottom": np.zeros((n_samples, 2)),
+        "n_contacts": np.zeros(n_samples, np.int64),
+        "energy_elastic": np.zeros(n_samples),
+        "energy_kinetic": np.zeros(n_samples),
+        "wall_work": np.zeros(n_samples),
+        "dissipated": np.zeros(n_samples),
+    }
 
 
 def _store_sample(
@@ -851,20 +856,7 @@ def simulate_steady(
     sampled = packing.mask(INTERIOR)
     bin_of = engine.internal(bins.assign(np.asarray(packing.positions)[:, 1], sampled))
     count = np.bincount(bin_of[bin_of >= 0], minlength=bins.n_bins)
-    buf: dict[str, NDArray[Any]] = {
-        "ux": np.zeros((n_samples, bins.n_bins)),
-        "ux_rms": np.zeros((n_samples, bins.n_bins)),
-        "vx": np.zeros((n_samples, bins.n_bins)),
-        "vx_rms": np.zeros((n_samples, bins.n_bins)),
-        "stress": np.zeros((n_samples, 3, 2, 2)),
-        "wall_force_top": np.zeros((n_samples, 2)),
-        "wall_force_bottom": np.zeros((n_samples, 2)),
-        "n_contacts": np.zeros(n_samples, np.int64),
-        "energy_elastic": np.zeros(n_samples),
-        "energy_kinetic": np.zeros(n_samples),
-        "wall_work": np.zeros(n_samples),
-        "dissipated": np.zeros(n_samples),
-    }
+    buf = _sample_buffers(n_samples, bins.n_bins)
     wall_start = _time.perf_counter()
     total = n_samples * steps_per_sample
     times = np.zeros(n_samples)

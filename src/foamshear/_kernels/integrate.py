@@ -82,6 +82,29 @@ def _moved2(pos, ref, i):
     return dx * dx + dy * dy
 
 
+@njit(cache=True, inline="always")
+def _forces_at(
+    pos, vel, force, pos0, diam, roles, top, bottom, pi, pj, off, ref, lx, hy, ly, skin,
+    b, law, kind, p0, p1, t, interior_moved, acc, obs,
+):  # fmt: skip
+    """Walls to time t, Verlet list rebuilt if needed, forces: the shared middle of a step.
+
+    ``interior_moved``: an interior bubble moved more than half the skin; the rigid top wall is
+    checked here.  Returns the (possibly rebuilt) pair list.
+    """
+    xb, vb = drive(kind, p0, p1, t)
+    place_walls(pos, vel, pos0, top, bottom, xb, vb)
+    rebuild = interior_moved
+    if top.shape[0] > 0 and _moved2(pos, ref, top[0]) > 0.25 * skin * skin:
+        rebuild = True
+    if rebuild:
+        pi, pj, off = build_pairs(pos, diam, roles, lx, hy, skin, True)
+        ref[:, :] = pos
+        acc[4] += 1.0
+    compute_forces(pos, vel, roles, top, bottom, pi, pj, off, ly, b, law, vb, force, obs)
+    return pi, pj, off
+
+
 @njit(cache=True)
 def _account(acc, obs, dt):
     """Trapezoidal integration of wall work and dissipation; acc = [W, D, P_w, P_d, nrebuild]."""
@@ -123,15 +146,10 @@ def advance_gear5(
         moved2 = max(moved2, _moved2(r0, ref, i))
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
-        xb, vb = drive(kind, p0, p1, t)
-        place_walls(r0, vel, pos0, top, bottom, xb, vb)
-        if top.shape[0] > 0:
-            moved2 = max(moved2, _moved2(r0, ref, top[0]))
-        if moved2 > half_skin2:
-            pi, pj, off = build_pairs(r0, diam, roles, lx, hy, skin, True)
-            ref[:, :] = r0
-            acc[4] += 1.0
-        compute_forces(r0, vel, roles, top, bottom, pi, pj, off, ly, b, law, vb, force, obs)
+        pi, pj, off = _forces_at(
+            r0, vel, force, pos0, diam, roles, top, bottom, pi, pj, off, ref, lx, hy, ly, skin,
+            b, law, kind, p0, p1, t, moved2 > half_skin2, acc, obs,
+        )  # fmt: skip
         if not obs[8] <= BLOWUP_PAIR_ENERGY:  # also true for NaN
             return pi, pj, off, s
         _account(acc, obs, dt)
@@ -184,15 +202,10 @@ def advance_verlet(
                 vel[i, a] += hdt * force[i, a]
                 pos[i, a] += dt * vel[i, a]
             moved2 = max(moved2, _moved2(pos, ref, i))
-        xb, vb = drive(kind, p0, p1, t)
-        place_walls(pos, vel, pos0, top, bottom, xb, vb)
-        if top.shape[0] > 0:
-            moved2 = max(moved2, _moved2(pos, ref, top[0]))
-        if moved2 > half_skin2:
-            pi, pj, off = build_pairs(pos, diam, roles, lx, hy, skin, True)
-            ref[:, :] = pos
-            acc[4] += 1.0
-        compute_forces(pos, vel, roles, top, bottom, pi, pj, off, ly, b, law, vb, force, obs)
+        pi, pj, off = _forces_at(
+            pos, vel, force, pos0, diam, roles, top, bottom, pi, pj, off, ref, lx, hy, ly, skin,
+            b, law, kind, p0, p1, t, moved2 > half_skin2, acc, obs,
+        )  # fmt: skip
         if not obs[8] <= BLOWUP_PAIR_ENERGY:  # also true for NaN
             return pi, pj, off, s
         for i in range(n_int):
