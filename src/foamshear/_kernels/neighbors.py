@@ -99,20 +99,29 @@ def build_pairs(pos, diam, roles, lx, hy, skin, skip_wall_pairs):
         c = cell_x[i] * ncy + cell_y[i]
         nxt[i] = head[c]
         head[c] = i
-    dummy = np.empty(0, np.int32)
+    # one pass into generous buffers (dense 2D packings list ≈ 2–3 pairs per bubble); a second,
+    # exactly sized pass only if they overflow
+    cap = 8 * n + 64
+    pi = np.empty(cap, np.int32)
+    pj = np.empty(cap, np.int32)
     count = _scan(wx, wy, diam, roles, lx, hy, skin, skip_wall_pairs, small, ncx, ncy, head, nxt,
-                  cell_x, cell_y, dummy, dummy, False)  # fmt: skip
-    pi = np.empty(count, np.int32)
-    pj = np.empty(count, np.int32)
-    _scan(wx, wy, diam, roles, lx, hy, skin, skip_wall_pairs, small, ncx, ncy, head, nxt, cell_x,
-          cell_y, pi, pj, True)  # fmt: skip
+                  cell_x, cell_y, pi, pj)  # fmt: skip
+    if count > cap:
+        pi = np.empty(count, np.int32)
+        pj = np.empty(count, np.int32)
+        _scan(wx, wy, diam, roles, lx, hy, skin, skip_wall_pairs, small, ncx, ncy, head, nxt,
+              cell_x, cell_y, pi, pj)  # fmt: skip
+    pi = pi[:count].copy()
+    pj = pj[:count].copy()
     return pi, pj, _pair_table(pos, diam, pi, pj, lx, hy)
 
 
 @njit(cache=True, fastmath=FASTMATH)
 def _scan(wx, wy, diam, roles, lx, hy, skin, skip_wall_pairs, small, ncx, ncy, head, nxt, cell_x,
-          cell_y, pi, pj, fill):  # fmt: skip
-    """Walk the bubbles in order over their 3 × 3 cell stencil; count (and store) the pairs."""
+          cell_y, pi, pj):  # fmt: skip
+    """Walk the bubbles in order over their 3 × 3 cell stencil; store the pairs that fit in
+    ``pi``, ``pj`` and return how many there are."""
+    cap = pi.shape[0]
     n = wx.shape[0]
     npairs = 0
     reach = 0 if small else 1
@@ -135,7 +144,7 @@ def _scan(wx, wy, diam, roles, lx, hy, skin, skip_wall_pairs, small, ncx, ncy, h
                         dy = min_image(wy[i] - wy[j], hy)
                         cut = 0.5 * (diam[i] + diam[j]) + skin
                         if dx * dx + dy * dy < cut * cut:
-                            if fill:
+                            if npairs < cap:
                                 pi[npairs] = i
                                 pj[npairs] = j
                             npairs += 1
