@@ -19,6 +19,7 @@ from numpy.typing import ArrayLike
 
 __all__ = [
     "MARKERS",
+    "axes_or_new",
     "figure_style",
     "new_figure",
     "plot_flow_curve",
@@ -96,10 +97,11 @@ def _style(ax: Axes) -> None:
     ax.tick_params(direction="in", top=True, right=True, which="both")
 
 
-def _axes(ax: Axes | None) -> Axes:
+def axes_or_new(ax: Axes | None, width: float = 3.4) -> Axes:
+    """``ax`` itself, or the Axes of a new single-panel figure ``width`` inches wide."""
     if ax is not None:
         return ax
-    _, axes = new_figure()
+    _, axes = new_figure(width=width)
     a: Axes = axes[0, 0]
     return a
 
@@ -114,7 +116,7 @@ def plot_local_phase(
     label: str | None = None,
 ) -> Axes:
     """Local phase δ (rad) against height y (σ); ``mark`` = (y_bottom, y_top) bins of Δ."""
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     yy, d = np.asarray(y, float), np.asarray(delta, float)
     err = None if delta_err is None else np.asarray(delta_err, float)
     ax.errorbar(d, yy, xerr=err, fmt="o-", ms=3.5, capsize=1.5, label=label)
@@ -143,7 +145,7 @@ def plot_velocity_profile(
     line: bool = False,
 ) -> Axes:
     """Normalised profile v_x(y)/v_x(L_y) (horizontal) against y/L_y (vertical)."""
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     s, f = np.asarray(y_over_Ly, float), np.asarray(profile, float)
     err = None if profile_err is None else np.asarray(profile_err, float)
     if linear and not any(ln.get_gid() == "linear-profile" for ln in ax.lines):
@@ -168,7 +170,7 @@ def plot_profile_shape(
     ax: Axes | None = None,
 ) -> Axes:
     """max|f - y/L_y| and max(y/L_y - f) against ω with τ, ω_nl and ω_d."""
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     w = np.asarray(omega, float)
     ax.plot(w, max_abs_deviation, "o-", label=r"$\max_y |f - y/L_y|$")
     below = np.asarray(max_below, float)
@@ -206,7 +208,7 @@ def plot_total_phase(
 
     ``fitted`` (bool per point) marks the points used in a fit; the others are drawn open/grey.
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     w, d = np.asarray(omega, float), np.asarray(Delta, float)
     err = None if Delta_err is None else np.asarray(Delta_err, float)
     if err is not None and not np.any(np.isfinite(err)):
@@ -287,7 +289,7 @@ def plot_flow_curve(
     ax: Axes | None = None,
 ) -> Axes:
     """Σ(γ̇) log–log with the high-rate power law (±deviation band), γ̇_c and a HB fit."""
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     g, s = np.asarray(shear_rate, float), np.asarray(stress, float)
     err = None if stress_err is None else np.asarray(stress_err, float)
     if err is not None and not np.any(np.isfinite(err)):
@@ -328,7 +330,7 @@ def plot_moduli(
     ax: Axes | None = None,
 ) -> Axes:
     """G'(ω) and G''(ω) on log–log axes (non-positive values left out, and said so)."""
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     w = np.asarray(omega, float)
     hidden = []
     for vals, errs, name, mk in (

@@ -19,6 +19,7 @@ from numpy.typing import ArrayLike
 
 from foamshear.plotting.analysis import (
     MARKERS,
+    axes_or_new,
     new_figure,
     plot_total_phase,
     plot_velocity_profile,
@@ -40,19 +41,11 @@ __all__ = [
 ]
 
 
-def _axes(ax: Axes | None) -> Axes:
-    if ax is not None:
-        return ax
-    _, axes = new_figure()
-    a: Axes = axes[0, 0]
-    return a
-
-
 def plot_raft_flow_curve(
     flow: FlowCurve, ax: Axes | None = None, stress_unit: str = "mN/m"
 ) -> Axes:
     """Fig. 8: the raft's Σ_xy(γ̇) with the high-rate power law and γ̇_c (s⁻¹)."""
-    ax = flow.plot(ax=_axes(ax))
+    ax = flow.plot(ax=axes_or_new(ax))
     ax.set_xlabel(r"$\dot\gamma$ (s$^{-1}$)")
     ax.set_ylabel(rf"$\Sigma_{{xy}}$ ({stress_unit})")
     return ax
@@ -69,7 +62,7 @@ def plot_raft_profiles(
     At most ``max_profiles`` profiles are drawn, evenly spread over the sorted frequencies (the
     lowest and the highest always among them).
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     ordered = sorted(profiles, key=lambda q: q.omega)
     if len(ordered) > max_profiles:
         keep = np.unique(np.round(np.linspace(0, len(ordered) - 1, max_profiles)).astype(int))
@@ -94,9 +87,11 @@ def plot_raft_phase_shift(series: RaftSeries, ax: Axes | None = None) -> Axes:
     t = series.table
     c = series.crossover
     if c is not None:
-        ax = c.plot(ax=_axes(ax))
+        ax = c.plot(ax=axes_or_new(ax))
     else:
-        ax = plot_total_phase(t["omega"], t["total_phase"], t["total_phase_fit_err"], ax=_axes(ax))
+        ax = plot_total_phase(
+            t["omega"], t["total_phase"], t["total_phase_fit_err"], ax=axes_or_new(ax)
+        )
         ax.set_title(f"no ω_p: {series.crossover_note}", fontsize=7)
     ax.set_xlabel(r"$\omega$ (s$^{-1}$)")
     return ax
@@ -110,7 +105,7 @@ def plot_detection(
     ax: Axes | None = None,
 ) -> Axes:
     """One frame with the located bubbles (small: circles, large: squares), y = 0 and y = L_y."""
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     image = np.asarray(frame, float)
     ax.imshow(image, cmap="gray", origin="upper", interpolation="nearest")
     large = (

@@ -17,6 +17,7 @@ from matplotlib.axes import Axes
 
 from foamshear.plotting.analysis import (
     MARKERS,
+    axes_or_new,
     new_figure,
     plot_velocity_profile,
     save_figure,
@@ -41,14 +42,6 @@ __all__ = [
 ]
 
 
-def _axes(ax: Axes | None, width: float = 3.4) -> Axes:
-    if ax is not None:
-        return ax
-    _, axes = new_figure(width=width)
-    a: Axes = axes[0, 0]
-    return a
-
-
 def _symlog_threshold(values: np.ndarray) -> float:
     nz = np.abs(values[np.isfinite(values) & (values != 0)])
     if nz.size == 0:
@@ -67,7 +60,7 @@ def plot_linear_total_phase(
     Frequencies where Δ changes sign (soft modes make Δ < 0 at low ω in barely jammed packings)
     are marked.
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     w, d = response.omega, response.Delta
     ax.plot(w, d, "-", color="C0", lw=1.2, label=label)
     ax.set_xscale("log")
@@ -101,7 +94,7 @@ def plot_linear_profiles(
     ax: Axes | None = None,
 ) -> Axes:
     """Normalised profiles v_x(y, 0)/v_x(L_y) at a few frequencies (default: 5, log-spaced)."""
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     w = response.omega
     if omegas is None:
         idx = np.unique(np.round(np.linspace(0, w.size - 1, min(5, w.size))).astype(int))
@@ -121,7 +114,7 @@ def plot_linear_moduli(
 ) -> Axes:
     """Apparent moduli G′(ω), G″(ω) of the gap (symlog: G′ turns negative where inertia wins),
     with the wall moduli of fitted continua."""
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     w = response.omega
     g = response.G_star
     ax.plot(w, g.real, "o", ms=3, mfc="none", color="C0", label=r"$G'$ (bubble model)")
@@ -152,7 +145,7 @@ def plot_delta_comparison(
     Crosses: frequencies where the time domain does not resolve the bottom bin's phase (its
     amplitude is a tiny fraction of A, ``Delta_resolved`` = 0).
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     if response is not None:
         ax.plot(response.omega, response.Delta, "-", color="0.2", lw=1.1, label="linear response")
         ref = response.Delta
@@ -185,7 +178,7 @@ def plot_delta_comparison(
 def plot_profile_comparison(comparison: xr.Dataset, omega: float, ax: Axes | None = None) -> Axes:
     """Profiles at the sampled ω nearest ``omega``: linear response (line) and time domain
     (markers, error bars the within-bin rms), one per amplitude."""
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     w = comparison["omega"].values
     i = int(np.argmin(np.abs(np.log(w / float(omega)))))
     s = comparison["y"].values / float(comparison.attrs["Ly"])
@@ -202,7 +195,7 @@ def plot_profile_comparison(comparison: xr.Dataset, omega: float, ax: Axes | Non
 
 def plot_agreement(table: pd.DataFrame, ax: Axes | None = None) -> Axes:
     """Deviations from the linear response against the amplitude (from `agreement_table`)."""
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     A = table["amplitude"].to_numpy()
     for col, label, mk in (
         ("max_abs_Delta_diff", r"max $|\Delta_{td}-\Delta_{lr}|$ (rad)", "o"),

@@ -17,7 +17,7 @@ from matplotlib.axes import Axes
 from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 
-from foamshear.plotting.analysis import MARKERS, figure_style, new_figure
+from foamshear.plotting.analysis import MARKERS, axes_or_new, figure_style, new_figure
 from foamshear.study.results import StudyResults
 
 __all__ = [
@@ -38,14 +38,6 @@ __all__ = [
 SYMLOG_THRESHOLD = 1e-2
 _LAWS = ("contact", "contact-normal", "reservoir")
 _DEFAULTS = {"aspect": 1.0, "bin_height": 4.0, "size_ratio": 2.0}
-
-
-def _axes(ax: Axes | None, width: float = 3.6) -> Axes:
-    if ax is not None:
-        return ax
-    _, axes = new_figure(width=width)
-    a: Axes = axes[0, 0]
-    return a
 
 
 def _close(a: Any, b: Any) -> bool:
@@ -138,7 +130,7 @@ def plot_signed_delta(
     spread : bool
         Draw mean ± std over seeds as a band.
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax, width=3.6)
     for i, (label, c) in enumerate(curves):
         w = np.asarray(c["omega"], float)
         m = np.asarray(c["Delta_mean"], float)
@@ -169,7 +161,7 @@ def plot_td_delta(
     ``vary="amplitude"``: the contact-law curves of the reference seed at every amplitude;
     ``vary="law_seed"``: every curve at the largest amplitude (damping laws and seeds).
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax, width=3.6)
     td = list(results.curves.get("td", {}).items())
     if vary == "amplitude":
         law = results.spec.reference.config.get("damping_law", "contact")
@@ -226,7 +218,7 @@ def plot_slope_map(
     """Map of the local slope d ln|Δ|/d ln ω of the ensemble-mean Δ: ω across, one row per
     curve (labelled by ``row_key``); Δ < 0 cells are washed out (pale), undefined slopes blank;
     the contours mark slope 1 (white) and 3 (red) and the dots the sign changes."""
-    ax = _axes(ax)
+    ax = axes_or_new(ax, width=3.6)
     if not curves:
         return ax
     w = np.asarray(curves[0][1]["omega"], float)
@@ -294,7 +286,7 @@ def plot_flow_curves(
     """Σ(γ̇) of every flow curve of one damping law: σ_xy filled, σ_yx open (SPEC §3), the wall
     stress dashed, × non-stationary, one colour per (φ, N_t); γ̇_c of the wall stress by the 10 %
     rule marked by a vertical tick."""
-    ax = _axes(ax)
+    ax = axes_or_new(ax, width=3.6)
     flows = [(k, c) for k, c in results.curves.get("flow", {}).items() if c["damping_law"] == law]
     flows.sort(key=lambda kc: (kc[1]["n_total"], kc[1]["phi"]))
     for i, (_, c) in enumerate(flows):
@@ -338,7 +330,7 @@ def plot_crossovers(results: StudyResults, x: str, quantity: str, ax: Axes | Non
     """Ensemble mean ± std over seeds of ``quantity`` ("n", "omega_p", "omega_0", "omega_d")
     against the configuration key ``x``, one series per damping law (reference values of the
     other keys), with the paper's value as a band."""
-    ax = _axes(ax)
+    ax = axes_or_new(ax, width=3.6)
     ens = results.table("linear_ensemble")
     if ens.empty:
         return ax
@@ -406,7 +398,7 @@ def plot_slope_seeds(
     time-domain Δ(ω) of the same law (all amplitudes, markers) for comparison."""
     from foamshear.study.phase import local_log_slope
 
-    ax = _axes(ax)
+    ax = axes_or_new(ax, width=3.6)
     lin = results.curves.get("linear", {})
     ref = {**results.spec.reference.config, "damping_law": law}
     sel = [c for _, c in select_curves(lin, ref, "damping_law", fixed=("damping_law",))]
@@ -485,7 +477,7 @@ def _family(results: StudyResults, law: str, free: Sequence[str]) -> Any:
 def plot_gap_scaling(results: StudyResults, law: str = "contact", ax: Axes | None = None) -> Axes:
     """ω₀, ω_p and ω_d (largest τ) against the gap L_y (sizes and aspect ratios of one law at the
     reference φ and b*), mean ± std over seeds, with a 1/L_y guide and ω_s = √(G₀/ρ)/L_y."""
-    ax = _axes(ax)
+    ax = axes_or_new(ax, width=3.6)
     sel = _family(results, law, ("n_total", "aspect"))
     if sel.empty:
         return ax
@@ -531,7 +523,7 @@ def plot_damping_scaling(
 ) -> Axes:
     """ω₀ and ω_p against b* (one law at the reference packing), with the Kelvin–Voigt
     prediction ω_p^KV = G₀/η₀ of the same packings."""
-    ax = _axes(ax)
+    ax = axes_or_new(ax, width=3.6)
     sel = _family(results, law, ("damping",)).sort_values("damping")
     if sel.empty:
         return ax

@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike
 
 from foamshear.plotting.analysis import (
     MARKERS,
+    axes_or_new,
     figure_style,
     new_figure,
     plot_total_phase,
@@ -38,14 +39,6 @@ __all__ = [
     "plot_total_phase_sweep",
     "select_frequencies",
 ]
-
-
-def _axes(ax: Axes | None) -> Axes:
-    if ax is not None:
-        return ax
-    _, axes = new_figure()
-    a: Axes = axes[0, 0]
-    return a
 
 
 def _symlog_threshold(values: np.ndarray) -> float:
@@ -74,7 +67,7 @@ def plot_profiles(
     omega_d: float = math.nan,
 ) -> Axes:
     """Normalised profiles f(y) = v_x(y)/v_x(L_y) (horizontal) against y/L_y, at ≤ ``n`` ω."""
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     w = np.asarray(omega, float)
     for k, i in enumerate(select_frequencies(w, n)):
         err = None if profile_err is None else profile_err[i]
@@ -147,7 +140,7 @@ def plot_crossover_ratio(
     marker_line: float | None = None,
 ) -> Axes:
     """Simulated ω_x/ω_c (squares) against x, with the experiment's band (solid ± dashed)."""
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     xs, r = np.asarray(x, float), np.asarray(ratio, float)
     e = None if ratio_err is None else np.asarray(ratio_err, float)
     ok = np.isfinite(r)

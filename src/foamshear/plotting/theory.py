@@ -13,7 +13,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from numpy.typing import ArrayLike
 
-from foamshear.plotting.analysis import MARKERS, _axes
+from foamshear.plotting.analysis import MARKERS, axes_or_new
 
 __all__ = [
     "add_power_law_guide",
@@ -52,7 +52,7 @@ def plot_theory_profiles(
     legend_title : str, optional
         Legend title (e.g. the quantity whose values the labels give).
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     s = np.asarray(y_over_Ly, float)
     prof = np.atleast_2d(np.asarray(profiles, float))
     if prof.shape != (len(labels), s.size):
@@ -86,7 +86,7 @@ def plot_theory_total_phase(
     n_markers: int = 14,
 ) -> Axes:
     """Δ(ω) on log–log axes: a line, optionally with markers evenly spaced in log ω."""
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     w, d = np.asarray(omega, float), np.asarray(Delta, float)
     pos = d > 0
     (line,) = ax.plot(w[pos], d[pos], "-", lw=1.0, color=color)
@@ -135,7 +135,7 @@ def plot_crossover_frequencies(
     ylabel: str = r"$\omega/\omega^l_{nl}$",
 ) -> Axes:
     """ω_p (line) and ω_d (stars) against β on log–log axes."""
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     ax.plot(beta, omega_p, "-", color="k", lw=1.2, label=r"$\omega_p$ (analytic)")
     ax.plot(beta_d, omega_d, "*", color="C3", ms=7, label=r"$\omega_d$ (numerical)")
     ax.set_xscale("log")
