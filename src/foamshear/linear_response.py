@@ -72,7 +72,7 @@ from foamshear import __version__
 from foamshear.analysis import LocalPhase, PhaseCrossover, ProfileShape, TotalPhase, VelocityProfile
 from foamshear.observables import make_bins
 from foamshear.packing import INTERIOR, TOP, Packing
-from foamshear.potentials import DAMPING_LAWS, damping_law_code
+from foamshear.potentials import DAMPING_LAWS, damping_law_code, pair_stiffness
 
 __all__ = [
     "Contacts",
@@ -163,13 +163,10 @@ class Contacts:
 
     @property
     def stiffness(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """(k_n, k_t) per contact [ε/σ²]: k_n = 1/σ_ij², k_t = −(1 − r/σ_ij)/(σ_ij r).
-
-        The same formula as `foamshear.potentials.pair_stiffness`, applied to arrays.
-        """
-        kn = 1.0 / self.sij**2
-        kt = -(1.0 - self.r / self.sij) / (self.sij * self.r)
-        return kn, kt
+        """(k_n, k_t) per contact [ε/σ²]: `foamshear.potentials.pair_stiffness` on the arrays,
+        k_n = 1/σ_ij², k_t = −(1 − r/σ_ij)/(σ_ij r)."""
+        kn, kt = pair_stiffness(np.ascontiguousarray(self.r), np.ascontiguousarray(self.sij))
+        return np.asarray(kn, dtype=float), np.asarray(kt, dtype=float)
 
 
 def contacts(packing: Packing) -> Contacts:
