@@ -47,6 +47,7 @@ __all__ = [
     "Store",
     "StoreError",
     "canonical_json",
+    "packing_key",
     "state_key",
     "write_json",
 ]
@@ -84,6 +85,11 @@ def canonical_json(params: Any) -> str:
 def state_key(params: Any) -> str:
     """Record key: the first 32 hex digits of SHA-256 of `canonical_json` of ``params``."""
     return hashlib.sha256(canonical_json(params).encode()).hexdigest()[:_KEY_LENGTH]
+
+
+def packing_key(packing_params: dict[str, Any]) -> str:
+    """Key of a shared packing record, from the `make_packing` keywords (sweeps and studies)."""
+    return state_key({"packing": packing_params})
 
 
 # ------------------------------------------------------------------------------------------------

@@ -61,7 +61,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from foamshear import __version__
 from foamshear.config import ConfigError, OscillatoryConfig, PackingConfig, SteadyConfig
-from foamshear.store import Store, state_key, write_json
+from foamshear.store import Store, packing_key, state_key, write_json
 
 __all__ = [
     "PROTOCOLS",
@@ -366,7 +366,7 @@ class StatePoint:
     @property
     def packing_key(self) -> str:
         """Key of the shared packing record (hash of the `make_packing` parameters)."""
-        return state_key({"packing": self.packing.model_dump()})
+        return packing_key(self.packing.model_dump())
 
     @classmethod
     def from_params(cls, params: dict[str, Any]) -> StatePoint:

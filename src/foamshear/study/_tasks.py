@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from foamshear.store import Store, state_key, write_json
+from foamshear.store import Store, packing_key, state_key, write_json
 
 __all__: list[str] = []
 
@@ -32,7 +32,7 @@ def linear_task(store_root: str, params: dict[str, Any]) -> dict[str, Any]:
     key = state_key(params)
     if store.status(key) == "complete":
         return {"key": key, "status": "skipped"}
-    pkey = state_key({"packing": params["packing"]})
+    pkey = packing_key(params["packing"])
     started = time.strftime("%Y-%m-%dT%H:%M:%S")
     t0 = time.perf_counter()
     c0 = time.process_time()

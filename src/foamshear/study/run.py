@@ -18,7 +18,7 @@ from typing import Any
 
 import pandas as pd
 
-from foamshear.store import Store, state_key
+from foamshear.store import Store, packing_key
 from foamshear.study import analysis
 from foamshear.study._tasks import linear_task
 from foamshear.study.results import StudyResults
@@ -71,7 +71,7 @@ def packing_table(store: Store, packing_params: Sequence[dict[str, Any]]) -> pd.
     residual and steps, L_y; ``error`` (e.g. an unjammed packing) where it could not be made."""
     rows = []
     for params in packing_params:
-        key = state_key({"packing": params})
+        key = packing_key(params)
         status = store.status(key, "packings")
         row: dict[str, Any] = {**params, "key": key, "status": status}
         if status == "complete":

@@ -53,7 +53,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from foamshear.config import ConfigError, PackingConfig
-from foamshear.store import state_key
+from foamshear.store import packing_key, state_key
 from foamshear.sweep import Range, StatePoint, SweepError, SweepSpec, expand
 
 __all__ = [
@@ -243,7 +243,7 @@ class LinearScan:
     @property
     def packing_key(self) -> str:
         """Key of the packing record, shared with the sweep's points."""
-        return state_key({"packing": self.packing.model_dump()})
+        return packing_key(self.packing.model_dump())
 
 
 class StudySpec(_Model):
