@@ -78,5 +78,9 @@ def reproduce(
         highlight=False,
     )
     if results["failed"]:
-        console.print(f"[red]{len(results['failed'])} runs failed[/] (listed in the report)")
+        n_failed = len(results["failed"])
+        console.print(
+            f"[red]{n_failed} run{'s' if n_failed != 1 else ''} failed[/] (listed in the report "
+            "with the error; the other runs, the figures and the report are complete)"
+        )
         raise typer.Exit(1)
