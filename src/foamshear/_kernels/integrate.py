@@ -75,6 +75,22 @@ def _pascal(x0, x1, x2, x3, x4):
 
 
 @njit(cache=True, inline="always")
+def _correct_predict(f0, f1, f2, f3, f4, fv, k, corr, inv_dt):
+    """Corrector with Δ = ``corr`` on value k of the flat history arrays, then the predictor of
+    the next step; ``corr = 0`` is the predictor alone.  ``fv`` gets the predicted velocity."""
+    x0, x1, x2, x3, x4 = _pascal(
+        f0[k] + G5_C0 * corr, f1[k] + G5_C1 * corr, f2[k] + corr,
+        f3[k] + G5_C3 * corr, f4[k] + G5_C4 * corr,
+    )  # fmt: skip
+    f0[k] = x0
+    f1[k] = x1
+    f2[k] = x2
+    f3[k] = x3
+    f4[k] = x4
+    fv[k] = x1 * inv_dt
+
+
+@njit(cache=True, inline="always")
 def _moved2(pos, ref, i):
     """Squared displacement of bubble i since the Verlet list was built."""
     dx = pos[i, 0] - ref[i, 0]
@@ -155,12 +171,7 @@ def advance_gear5(
     fv = vel.reshape(-1)
     ff = force.reshape(-1)
     for k in range(m):
-        x0, x1, x2, x3, x4 = _pascal(f0[k], f1[k], f2[k], f3[k], f4[k])
-        f0[k] = x0
-        f1[k] = x1
-        f2[k] = x2
-        f3[k] = x3
-        fv[k] = x1 * inv_dt
+        _correct_predict(f0, f1, f2, f3, f4, fv, k, 0.0, inv_dt)
     moved2 = _max_moved2(r0, ref, n_int)
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
@@ -182,17 +193,7 @@ def advance_gear5(
                 fv[k] = f1[k] * inv_dt
         else:
             for k in range(m):
-                corr = h * ff[k] - f2[k]
-                x0, x1, x2, x3, x4 = _pascal(
-                    f0[k] + G5_C0 * corr, f1[k] + G5_C1 * corr, f2[k] + corr,
-                    f3[k] + G5_C3 * corr, f4[k] + G5_C4 * corr,
-                )  # fmt: skip
-                f0[k] = x0
-                f1[k] = x1
-                f2[k] = x2
-                f3[k] = x3
-                f4[k] = x4
-                fv[k] = x1 * inv_dt
+                _correct_predict(f0, f1, f2, f3, f4, fv, k, h * ff[k] - f2[k], inv_dt)
             moved2 = _max_moved2(r0, ref, n_int)
     return pi, pj, off, nsteps
 
