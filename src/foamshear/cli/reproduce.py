@@ -4,11 +4,18 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Annotated, cast
+from typing import Annotated
 
 import typer
 
 from foamshear.cli.engine import console, friendly_errors
+from foamshear.cli.sweep import (
+    ExecutorOption,
+    SchedulerOption,
+    WorkersOption,
+    check_execution,
+    point_progress,
+)
 
 __all__ = ["reproduce"]
 
@@ -21,15 +28,9 @@ def reproduce(
         bool, typer.Option("--full", help="the paper's sizes (= --preset full)")
     ] = False,
     preset: Annotated[str | None, typer.Option(help="test | quick (default) | full")] = None,
-    executor: Annotated[
-        str, typer.Option(help="dask (LocalCluster or --scheduler) | local (this process)")
-    ] = "dask",
-    scheduler: Annotated[
-        str | None, typer.Option(help="address of a running Dask scheduler, tcp://HOST:PORT")
-    ] = None,
-    workers: Annotated[
-        int | None, typer.Option(help="LocalCluster worker processes (default: one per core)")
-    ] = None,
+    executor: ExecutorOption = "dask",
+    scheduler: SchedulerOption = None,
+    workers: WorkersOption = None,
     linear: Annotated[
         bool, typer.Option("--linear/--no-linear", help="add the frequency-domain response")
     ] = True,
@@ -43,10 +44,9 @@ def reproduce(
     Resumable: the runs are records of a store in OUT/store, so a second call only computes what
     is missing and redraws the figures and the report.
     """
-    from foamshear.cli.sweep import point_progress
     from foamshear.reproduce import PRESETS
     from foamshear.reproduce import reproduce as run_reproduction
-    from foamshear.sweep import Executor, expand
+    from foamshear.sweep import expand
 
     with friendly_errors():
         if full and preset not in (None, "full"):
@@ -54,15 +54,14 @@ def reproduce(
         name = "full" if full else (preset or "quick")
         if name not in PRESETS:
             raise ValueError(f"--preset {name!r} is not known; allowed: {', '.join(PRESETS)}")
-        if executor not in ("dask", "local"):
-            raise ValueError(f"--executor={executor!r} is not known; allowed: dask, local")
+        kind = check_execution(executor, workers)
         t0 = time.perf_counter()
         n_points = len(expand(PRESETS[name].sweep_spec()))
         with point_progress(f"reproduce {name}", n_points) as update:
             results = run_reproduction(
                 name,
                 out,
-                executor=cast(Executor, executor),
+                executor=kind,
                 scheduler=scheduler,
                 n_workers=workers,
                 linear=linear,

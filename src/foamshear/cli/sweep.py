@@ -7,7 +7,7 @@ import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Annotated, Any, cast
+from typing import TYPE_CHECKING, Annotated, Any, cast
 
 import typer
 from rich.progress import (
@@ -21,12 +21,44 @@ from rich.progress import (
 
 from foamshear.cli.engine import console, friendly_errors
 
-__all__ = ["app", "point_progress", "register"]
+if TYPE_CHECKING:
+    from foamshear.sweep import Executor
+
+__all__ = [
+    "ExecutorOption",
+    "SchedulerOption",
+    "WorkersOption",
+    "app",
+    "check_execution",
+    "point_progress",
+    "register",
+]
+
+#: Where the runs go: the options of ``sweep run`` and ``reproduce``.
+SchedulerOption = Annotated[
+    str | None, typer.Option(help="address of a running Dask scheduler, tcp://HOST:PORT")
+]
+WorkersOption = Annotated[
+    int | None, typer.Option(help="LocalCluster worker processes (default: one per core)")
+]
+ExecutorOption = Annotated[
+    str, typer.Option(help="dask (LocalCluster or --scheduler) | local (this process)")
+]
 
 app = typer.Typer(
     help="Sweeps of state points into a store of hashed records (locally or on Dask).",
     no_args_is_help=True,
 )
+
+
+def check_execution(executor: str, workers: int | None) -> Executor:
+    """``--executor`` and ``--workers``, checked before any work starts (`run_sweep` checks the
+    same values again, under their Python names)."""
+    if executor not in ("dask", "local"):
+        raise ValueError(f"--executor={executor!r} is not known; allowed: dask, local")
+    if workers is not None and workers < 1:
+        raise ValueError(f"--workers={workers} must be >= 1")
+    return cast("Executor", executor)
 
 
 @contextmanager
@@ -65,15 +97,9 @@ def point_progress(label: str, total: int) -> Iterator[Callable[[int, int, dict[
 def run(
     spec: Annotated[Path, typer.Argument(help="sweep specification (TOML)")],
     store: Annotated[Path, typer.Option("--store", "-s", help="store directory")] = Path("store"),
-    scheduler: Annotated[
-        str | None, typer.Option(help="address of a running Dask scheduler, tcp://HOST:PORT")
-    ] = None,
-    workers: Annotated[
-        int | None, typer.Option(help="LocalCluster worker processes (default: one per core)")
-    ] = None,
-    executor: Annotated[
-        str, typer.Option(help="dask (LocalCluster or --scheduler) | local (this process)")
-    ] = "dask",
+    scheduler: SchedulerOption = None,
+    workers: WorkersOption = None,
+    executor: ExecutorOption = "dask",
     retry_failed: Annotated[
         bool, typer.Option("--retry-failed/--no-retry-failed", help="rerun failed points")
     ] = True,
@@ -83,13 +109,10 @@ def run(
 ) -> None:
     """Run every point of SPEC not yet complete in the store; gather the results (NetCDF)."""
     from foamshear.store import Store
-    from foamshear.sweep import Executor, expand, load_spec, run_sweep
+    from foamshear.sweep import expand, load_spec, run_sweep
 
     with friendly_errors():
-        if executor not in ("dask", "local"):
-            raise ValueError(f"--executor={executor!r} is not known; allowed: dask, local")
-        if workers is not None and workers < 1:
-            raise ValueError(f"--workers={workers} must be >= 1")
+        kind = check_execution(executor, workers)
         sweep = load_spec(spec)
         points = expand(sweep)
         st = Store(store)
@@ -115,7 +138,7 @@ def run(
             result = run_sweep(
                 sweep,
                 st,
-                executor=cast(Executor, executor),
+                executor=kind,
                 scheduler=scheduler,
                 n_workers=workers,
                 retry_failed=retry_failed,
