@@ -425,6 +425,30 @@ def _load_checkpoint(path: Path, key: str) -> dict[str, NDArray[Any]] | None:
     return data
 
 
+def _start(
+    packing: Packing,
+    protocol: Protocol,
+    damping: float,
+    law: int,
+    mass: float,
+    integrator: str,
+    dt: float,
+    bins: Bins,
+) -> tuple[_Engine, NDArray[np.bool_], NDArray[np.int32], NDArray[np.int64]]:
+    """The engine of a run at t = 0, and its sampling bins.
+
+    Returns the engine (Gear history started), the mask of the sampled (interior) bubbles in the
+    packing's order, the bin of every bubble in the engine's memory order (−1: not sampled) and
+    the number of sampled bubbles per bin.
+    """
+    engine = _Engine(packing, protocol, damping, law, mass, integrator, dt)
+    engine.begin_gear()
+    sampled = packing.mask(INTERIOR)
+    bin_of = engine.internal(bins.assign(np.asarray(packing.positions)[:, 1], sampled))
+    count = np.bincount(bin_of[bin_of >= 0], minlength=bins.n_bins)
+    return engine, sampled, bin_of, count
+
+
 # ------------------------------------------------------------------------------------------------
 # Oscillatory shear
 # ------------------------------------------------------------------------------------------------
@@ -509,11 +533,9 @@ def simulate_oscillatory(
     dt_used = period / steps_per_period
     bins = make_bins(packing.ly, bin_height)
 
-    engine = _Engine(packing, protocol, damping, law, mass, integrator, dt_used)
-    engine.begin_gear()
-    sampled = packing.mask(INTERIOR)
-    bin_of = engine.internal(bins.assign(np.asarray(packing.positions)[:, 1], sampled))
-    count = np.bincount(bin_of[bin_of >= 0], minlength=bins.n_bins)
+    engine, sampled, bin_of, count = _start(
+        packing, protocol, damping, law, mass, integrator, dt_used, bins
+    )
 
     n_samples = cycles * n_phase
     n_cycles_total = transient_cycles + cycles
@@ -851,11 +873,9 @@ def simulate_steady(
     steps_per_sample = max(1, math.ceil(t_end / (int(n_samples) * dt_used)))
     n_samples = int(n_samples)
     bins = make_bins(packing.ly, bin_height)
-    engine = _Engine(packing, protocol, damping, law, mass, integrator, dt_used)
-    engine.begin_gear()
-    sampled = packing.mask(INTERIOR)
-    bin_of = engine.internal(bins.assign(np.asarray(packing.positions)[:, 1], sampled))
-    count = np.bincount(bin_of[bin_of >= 0], minlength=bins.n_bins)
+    engine, _sampled, bin_of, count = _start(
+        packing, protocol, damping, law, mass, integrator, dt_used, bins
+    )
     buf = _sample_buffers(n_samples, bins.n_bins)
     wall_start = _time.perf_counter()
     total = n_samples * steps_per_sample
