@@ -106,8 +106,8 @@ class _Engine:
         self.diam = np.ascontiguousarray(np.asarray(p.diameters)[self.order])
         self.roles = np.ascontiguousarray(np.asarray(p.roles)[self.order])
         self.n_int = int(np.count_nonzero(self.roles == INTERIOR))
-        self.top = np.flatnonzero(self.roles == TOP).astype(np.int64)
-        self.bottom = np.flatnonzero(self.roles == BOTTOM).astype(np.int64)
+        self.top = np.flatnonzero(self.roles == TOP).astype(np.uint32)
+        self.bottom = np.flatnonzero(self.roles == BOTTOM).astype(np.uint32)
         self.lx, self.ly = p.box
         self.kind, self.p0, self.p1 = self.protocol.kernel_params()
         self.pos0 = np.ascontiguousarray(np.asarray(p.positions, dtype=np.float64)[self.order])

@@ -37,6 +37,8 @@ def test_pair_list_equals_brute_force(n, seed, periodic_y):
     pi, pj, _off = build_pairs(pos, diam, roles, lx, hy, 0.4, not periodic_y)
     got = set(zip(pi.tolist(), pj.tolist(), strict=True))
     assert len(got) == len(pi)  # no duplicates
+    # unsigned indices: the force loop's indexing carries no negative-index wraparound test
+    assert pi.dtype == pj.dtype == np.uint32
     assert got == ref.pairs_within(pos, diam, roles, lx, hy, 0.4, not periodic_y)
 
 

@@ -38,7 +38,7 @@ def fire_minimize(pos, diam, lx, hy, skin, ftol, max_steps, dt0, dt_max):
     """
     n = pos.shape[0]
     roles = np.ones(n, np.int8)
-    empty = np.zeros(0, np.int64)
+    empty = np.zeros(0, np.uint32)
     movers = np.arange(n)
     vel = np.zeros((n, 2))
     force = np.zeros((n, 2))

@@ -24,10 +24,10 @@ def compute_forces(pos, vel, roles, top, bottom, pi, pj, off, ly, b, law, v_wall
     pos, vel : ndarray of shape (N, 2)
         Positions [σ] and velocities [σ/τ] (wall bubbles carry the wall's velocity).
     roles : ndarray of shape (N,), int8
-    top, bottom : ndarray of int64
+    top, bottom : ndarray of uint32
         Indices of the wall bubbles.
-    pi, pj : ndarray of shape (n_pairs,), int32
-        Verlet list.
+    pi, pj : ndarray of shape (n_pairs,), uint32
+        Verlet list (unsigned: no wraparound test on the indices, see ``foamshear._kernels``).
     off : ndarray of shape (n_pairs, 3)
         Image offsets and σ_ij of the pairs (``neighbors.build_pairs``) [σ].
     ly : float

@@ -53,7 +53,7 @@ def build_pairs(pos, diam, roles, lx, hy, skin, skip_wall_pairs):
 
     Returns
     -------
-    pi, pj : ndarray of shape (n_pairs,), int32
+    pi, pj : ndarray of shape (n_pairs,), uint32
         Sorted by i; the list does not depend on the traversal of the cells.
     off : ndarray of shape (n_pairs, 3)
         Per pair: the image offsets (columns 0, 1) — the minimum-image separation is
@@ -102,13 +102,13 @@ def build_pairs(pos, diam, roles, lx, hy, skin, skip_wall_pairs):
     # one pass into generous buffers (dense 2D packings list ≈ 2–3 pairs per bubble); a second,
     # exactly sized pass only if they overflow
     cap = 8 * n + 64
-    pi = np.empty(cap, np.int32)
-    pj = np.empty(cap, np.int32)
+    pi = np.empty(cap, np.uint32)
+    pj = np.empty(cap, np.uint32)
     count = _scan(wx, wy, diam, roles, lx, hy, skin, skip_wall_pairs, small, ncx, ncy, head, nxt,
                   cell_x, cell_y, pi, pj)  # fmt: skip
     if count > cap:
-        pi = np.empty(count, np.int32)
-        pj = np.empty(count, np.int32)
+        pi = np.empty(count, np.uint32)
+        pj = np.empty(count, np.uint32)
         _scan(wx, wy, diam, roles, lx, hy, skin, skip_wall_pairs, small, ncx, ncy, head, nxt,
               cell_x, cell_y, pi, pj)  # fmt: skip
     pi = pi[:count].copy()
