@@ -30,7 +30,7 @@ import numpy as np  # noqa: E402
 
 from foamshear.linear_response import assemble, linear_response  # noqa: E402
 from foamshear.packing import make_packing  # noqa: E402
-from foamshear.simulation import simulate_oscillatory  # noqa: E402
+from foamshear.simulation import DT_SAFETY, simulate_oscillatory  # noqa: E402
 
 
 def _steps(omega: float, dt_max: float, n_phase: int, cycles: int) -> int:
@@ -83,7 +83,7 @@ def main() -> None:
         elapsed = time.perf_counter() - t0
         steps = int(run.dataset.attrs["steps"])
         td_rows.append((w, steps, elapsed, steps / elapsed))
-    dt_max = 0.8 * float(run.dataset.attrs["dt_stability_limit"])
+    dt_max = DT_SAFETY * float(run.dataset.attrs["dt_stability_limit"])
     rate = statistics.mean(r[3] for r in td_rows)
     total_steps = sum(_steps(float(w), dt_max, 64, 20) for w in omegas)
     t_td = total_steps / rate

@@ -296,7 +296,7 @@ def estimate_steps(point: StatePoint, dt_max: float) -> int:
 
 
 def _default_dt(packing: Any, point: StatePoint) -> float:
-    """The engine's default step for this packing and damping (0.8 × the stability limit)."""
+    """The engine's default step for this packing and damping (`DT_SAFETY` × stability limit)."""
     from foamshear.integrators import network_rates, stable_dt
     from foamshear.simulation import DT_SAFETY
 

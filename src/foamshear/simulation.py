@@ -53,8 +53,14 @@ __all__ = [
 
 #: Verlet-list skin [σ].
 SKIN = 0.4
-#: Default step as a fraction of the stability limit.
-DT_SAFETY = 0.8
+#: Default step as a fraction of the stability limit (``integrators.stable_dt``) of the packing's
+#: contact network.  The margin covers the network changing during a run: the largest damping
+#: rate λ_max(M⁻¹B) stayed below 0.99 × its value on the packing in oscillation at A = 0.8σ and
+#: below 0.91 × under steady shear.  Accuracy at 0.9 (N_t = 1280, one period, bin phases against
+#: dt = 0.2 × limit): 1.8·10⁻⁵ rad at b* = 2, 6.6·10⁻⁷ rad at φ = 0.90, b* = 3, and 6.2·10⁻³ rad
+#: at b* = 0.1 (there the limit is set by the contact stiffness), each below the statistical
+#: error of Δ (≥ 10⁻² rad).
+DT_SAFETY = 0.9
 
 ProgressCallback = Callable[[int, int], None]
 
@@ -488,8 +494,8 @@ def simulate_oscillatory(
     integrator : {"gear", "verlet"}
     dt : float, optional
         Largest step [τ]; the step used is T / steps_per_period with an integer number of steps
-        per period, a multiple of ``n_phase``.  Default: 0.8 × the stability limit.  A step above
-        the limit is rejected.
+        per period, a multiple of ``n_phase``.  Default: `DT_SAFETY` = 0.9 × the stability limit.
+        A step above the limit is rejected.
     n_phase : int
         Samples per period (≥ 4).
     bin_height : float
@@ -846,7 +852,7 @@ def simulate_steady(
         ``FlowCurve``'s stationarity test, with 1500 τ none did).
     integrator : {"gear", "verlet"}
     dt : float, optional
-        Step [τ]; default 0.8 × the stability limit.
+        Step [τ]; default `DT_SAFETY` = 0.9 × the stability limit.
     n_samples : int
         Evenly spaced samples over the run (≥ 2).
     bin_height : float

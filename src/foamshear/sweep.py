@@ -360,8 +360,18 @@ class StatePoint:
 
     @property
     def key(self) -> str:
-        """Record key: `foamshear.store.state_key` of `params`."""
-        return state_key(self.params())
+        """Record key: `foamshear.store.state_key` of `params`.
+
+        With ``dt`` left to the engine (None) the key also hashes the engine's default step
+        factor `foamshear.simulation.DT_SAFETY`, so that a record made with another default step
+        is not taken for this one.
+        """
+        params = self.params()
+        if self.run.dt is None:
+            from foamshear.simulation import DT_SAFETY
+
+            params["dt_safety"] = DT_SAFETY
+        return state_key(params)
 
     @property
     def packing_key(self) -> str:
