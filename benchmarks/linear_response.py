@@ -83,7 +83,7 @@ def main() -> None:
         elapsed = time.perf_counter() - t0
         steps = int(run.dataset.attrs["steps"])
         td_rows.append((w, steps, elapsed, steps / elapsed))
-    dt_max = DT_SAFETY * float(run.dataset.attrs["dt_stability_limit"])
+    dt_max = DT_SAFETY["oscillatory"] * float(run.dataset.attrs["dt_stability_limit"])
     rate = statistics.mean(r[3] for r in td_rows)
     total_steps = sum(_steps(float(w), dt_max, 64, 20) for w in omegas)
     t_td = total_steps / rate

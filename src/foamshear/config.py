@@ -58,7 +58,9 @@ class _RunCommon(_Model):
     damping: float = Field(2.0, gt=0.0, description="b* = b sigma / sqrt(eps m)")
     damping_law: Literal["contact", "contact-normal", "reservoir"] = "contact"
     integrator: Literal["gear", "verlet"] = "gear"
-    dt: float | None = Field(None, gt=0.0, description="time step [tau]; default: 0.9 x limit")
+    dt: float | None = Field(
+        None, gt=0.0, description="step [tau]; default 0.9 (oscillatory), 0.75 (steady) x limit"
+    )
     bin_height: float = Field(4.0, gt=0.0, description="bin height [sigma]")
     mass: float = Field(1.0, gt=0.0)
 

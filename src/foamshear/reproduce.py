@@ -296,7 +296,7 @@ def estimate_steps(point: StatePoint, dt_max: float) -> int:
 
 
 def _default_dt(packing: Any, point: StatePoint) -> float:
-    """The engine's default step for this packing and damping (`DT_SAFETY` × stability limit)."""
+    """The engine's default step for this packing, damping and protocol (`DT_SAFETY`)."""
     from foamshear.integrators import network_rates, stable_dt
     from foamshear.simulation import DT_SAFETY
 
@@ -310,7 +310,7 @@ def _default_dt(packing: Any, point: StatePoint) -> float:
         point.run.damping,
         point.run.mass,
     )
-    return DT_SAFETY * stable_dt(point.run.integrator, lam_k, lam_b)
+    return DT_SAFETY[point.protocol] * stable_dt(point.run.integrator, lam_k, lam_b)
 
 
 def _plan(store: Store, points: list[StatePoint], log: Log) -> dict[str, Any]:
@@ -322,13 +322,14 @@ def _plan(store: Store, points: list[StatePoint], log: Log) -> dict[str, Any]:
     for p in points:
         if p.packing_key not in made:
             made[p.packing_key] = make_packing_task(str(store.root), p.packing.model_dump())
-    dts: dict[tuple[str, float], float] = {}
+    dts: dict[tuple[Any, ...], float] = {}
     steps = {"oscillatory": 0, "steady": 0}
     todo_steps = {"oscillatory": 0, "steady": 0}
     for p in points:
         if store.status(p.packing_key, "packings") != "complete":
             continue
-        k = (p.packing_key, p.run.damping)
+        cfg = p.run
+        k = (p.packing_key, p.protocol, cfg.damping, cfg.mass, cfg.integrator, cfg.dt)
         if k not in dts:
             pk = Packing.load(store.packing_dir(p.packing_key) / "packing.gsd")
             dts[k] = _default_dt(pk, p)

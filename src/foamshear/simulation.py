@@ -54,13 +54,20 @@ __all__ = [
 #: Verlet-list skin [σ].
 SKIN = 0.4
 #: Default step as a fraction of the stability limit (``integrators.stable_dt``) of the packing's
-#: contact network.  The margin covers the network changing during a run: the largest damping
-#: rate λ_max(M⁻¹B) stayed below 0.99 × its value on the packing in oscillation at A = 0.8σ and
-#: below 0.91 × under steady shear.  Accuracy at 0.9 (N_t = 1280, one period, bin phases against
-#: dt = 0.2 × limit): 1.8·10⁻⁵ rad at b* = 2, 6.6·10⁻⁷ rad at φ = 0.90, b* = 3, and 6.2·10⁻³ rad
-#: at b* = 0.1 (there the limit is set by the contact stiffness), each below the statistical
-#: error of Δ (≥ 10⁻² rad).
-DT_SAFETY = 0.9
+#: contact network, per protocol.  The margin covers the network stiffening during a run, measured
+#: as the largest λ_max(M⁻¹B) along the run over its value on the packing (network sampled every
+#: 100 steps, N_t = 1280 unless said):
+#:
+#: * oscillatory, A = 0.8σ: ≤ 1.016 (φ = 0.90, b* = 0.5 and 2, ω = 0.01–0.4, two periods); the
+#:   network is the packing's (no T1 events), so 0.9 leaves 9 %.  Accuracy at 0.9 (one period,
+#:   bin phases against dt = 0.2 × limit): 1.8·10⁻⁵ rad at b* = 2, 6.6·10⁻⁷ rad at φ = 0.90,
+#:   b* = 3, 6.2·10⁻³ rad at b* = 0.1 (limit set by the contact stiffness), each below the
+#:   statistical error of Δ (≥ 10⁻² rad).
+#: * steady: the drive compresses the network at high rates, 1.19 at γ̇ = 0.0492 (φ = 0.86 and
+#:   0.90, b* = 2, first 150 τ) and 1.27 at γ̇ = 0.1 (N_t = 320, φ = 0.90, b* = 2, t ≈ 12 τ), 1.00
+#:   at γ̇ ≤ 0.03; that last run blows up at 0.9 × the limit and runs at 0.85 and below, so 0.75
+#:   (0.95 of the limit at 1.27).
+DT_SAFETY: dict[str, float] = {"oscillatory": 0.9, "steady": 0.75}
 
 ProgressCallback = Callable[[int, int], None]
 
@@ -276,9 +283,15 @@ def _memory_order(positions: NDArray[np.float64], roles: NDArray[np.int8]) -> ND
 
 
 def _choose_dt(
-    packing: Packing, integrator: str, damping: float, mass: float, dt: float | None
+    packing: Packing,
+    integrator: str,
+    damping: float,
+    mass: float,
+    dt: float | None,
+    protocol: str,
 ) -> tuple[float, float]:
-    """The requested (or default) step and the stability limit; reject an unstable step."""
+    """The requested (or default: ``DT_SAFETY[protocol]`` × the limit) step and the stability
+    limit; reject an unstable step."""
     if integrator not in INTEGRATORS:
         raise ValueError(
             f"integrator={integrator!r} is not known; allowed: {', '.join(INTEGRATORS)}"
@@ -289,7 +302,7 @@ def _choose_dt(
     )  # fmt: skip
     limit = stable_dt(integrator, lam_k, lam_b)
     if dt is None:
-        return DT_SAFETY * limit, limit
+        return DT_SAFETY[protocol] * limit, limit
     dt = _check_positive("dt", dt, "tau")
     if dt > limit:
         raise ValueError(
@@ -494,8 +507,8 @@ def simulate_oscillatory(
     integrator : {"gear", "verlet"}
     dt : float, optional
         Largest step [τ]; the step used is T / steps_per_period with an integer number of steps
-        per period, a multiple of ``n_phase``.  Default: `DT_SAFETY` = 0.9 × the stability limit.
-        A step above the limit is rejected.
+        per period, a multiple of ``n_phase``.  Default: ``DT_SAFETY["oscillatory"]`` = 0.9 × the
+        stability limit.  A step above the limit is rejected.
     n_phase : int
         Samples per period (≥ 4).
     bin_height : float
@@ -532,7 +545,7 @@ def simulate_oscillatory(
         raise ValueError(f"trajectory_every={trajectory_every} must be >= 1")
     cycles, transient_cycles, n_phase = int(cycles), int(transient_cycles), int(n_phase)
     law = damping_law_code(damping_law)
-    dt_max, limit = _choose_dt(packing, integrator, damping, mass, dt)
+    dt_max, limit = _choose_dt(packing, integrator, damping, mass, dt, "oscillatory")
     period = protocol.period
     steps_per_sample = max(1, math.ceil(period / (n_phase * dt_max)))
     steps_per_period = steps_per_sample * n_phase
@@ -852,7 +865,8 @@ def simulate_steady(
         ``FlowCurve``'s stationarity test, with 1500 τ none did).
     integrator : {"gear", "verlet"}
     dt : float, optional
-        Step [τ]; default `DT_SAFETY` = 0.9 × the stability limit.
+        Step [τ]; default ``DT_SAFETY["steady"]`` = 0.75 × the stability limit (the network
+        stiffens under fast steady shear).
     n_samples : int
         Evenly spaced samples over the run (≥ 2).
     bin_height : float
@@ -874,7 +888,7 @@ def simulate_steady(
     if int(n_samples) < 2:
         raise ValueError(f"n_samples={n_samples} must be >= 2")
     law = damping_law_code(damping_law)
-    dt_used, limit = _choose_dt(packing, integrator, damping, mass, dt)
+    dt_used, limit = _choose_dt(packing, integrator, damping, mass, dt, "steady")
     t_end = max(strain / float(shear_rate), float(min_time))
     steps_per_sample = max(1, math.ceil(t_end / (int(n_samples) * dt_used)))
     n_samples = int(n_samples)

@@ -363,14 +363,14 @@ class StatePoint:
         """Record key: `foamshear.store.state_key` of `params`.
 
         With ``dt`` left to the engine (None) the key also hashes the engine's default step
-        factor `foamshear.simulation.DT_SAFETY`, so that a record made with another default step
-        is not taken for this one.
+        factor for the protocol (`foamshear.simulation.DT_SAFETY`), so that a record made with
+        another default step is not taken for this one.
         """
         params = self.params()
         if self.run.dt is None:
             from foamshear.simulation import DT_SAFETY
 
-            params["dt_safety"] = DT_SAFETY
+            params["dt_safety"] = DT_SAFETY[self.protocol]
         return state_key(params)
 
     @property

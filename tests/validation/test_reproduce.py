@@ -66,6 +66,14 @@ def test_every_figure_and_the_report_are_written(reproduced) -> None:
     assert results["points"] == n_points == results["computed_now"] and not results["failed"]
 
 
+def test_the_printed_plan_counts_the_steps_the_engine_takes(reproduced) -> None:
+    """The plan's step count (and so the time estimate) per protocol is the engine's, also now
+    that the default step differs between the protocols."""
+    _out, results = reproduced
+    for protocol in ("oscillatory", "steady"):
+        assert results["plan"]["steps"][protocol] == results["engine"][protocol]["steps"] > 0
+
+
 def test_the_table_holds_the_values_computed_from_the_store(reproduced) -> None:
     out, results = reproduced
     preset = PRESETS["test"]

@@ -54,3 +54,18 @@ def test_no_t1_at_paper_amplitude_and_t1_at_large_amplitude(small_packing):
     large = simulate_oscillatory(small_packing, omega=0.02, amplitude=16.0, cycles=2,
                                  transient_cycles=0).dataset  # fmt: skip
     assert int(large.t1_events.sum()) > 0
+
+
+def test_fast_steady_shear_is_stable_at_the_default_step():
+    """The quick preset's fastest flow-curve run (N_t = 320, φ = 0.90, b* = 2, γ̇ = 0.1): the drive
+    stiffens the contact network to 1.27 × the packing's damping rate within ≈ 12 τ, and the run
+    blew up at 0.9 × the packing's stability limit; the steady default leaves room for that."""
+    from foamshear.packing import make_packing
+    from foamshear.simulation import DT_SAFETY
+
+    packing = make_packing(n_total=320, phi=0.90, seed=0)
+    ds = simulate_steady(packing, shear_rate=0.1, damping=2.0, strain=1.0, min_time=40.0,
+                         n_samples=40).dataset  # fmt: skip
+    assert ds.attrs["dt"] <= DT_SAFETY["steady"] * ds.attrs["dt_stability_limit"] * (1 + 1e-12)
+    assert DT_SAFETY["steady"] * 1.27 < 1.0
+    assert np.all(np.isfinite(ds.shear_stress_wall.values))
