@@ -5,5 +5,4 @@ input and never raise on it: the Python layer (``packing``, ``simulation``) does
 Arrays of bubble indices (the pair list, the wall bubbles) are ``uint32``: numba gives a signed
 index a negative-index wraparound test at every use, an unsigned one none, and the pair loop
 indexes six arrays through ``pi[k]``, ``pj[k]`` (≈ 20 % of the force kernel's time at N_t = 1280).
-
 """
