@@ -493,7 +493,7 @@ def _environment() -> dict[str, Any]:
         "xarray": xr.__version__,
         "host": socket.gethostname(),
         "pid": os.getpid(),
-        "numba_cache_dir": os.environ.get("NUMBA_CACHE_DIR", ""),
+        "numba_cache_dir": str(getattr(numba.config, "CACHE_DIR", "")),
     }
 
 

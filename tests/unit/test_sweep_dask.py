@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from foamshear._numba_cache import cache_dir
 from foamshear.store import Store
 from foamshear.sweep import SweepSpec, collect, expand, run_sweep
 
@@ -37,6 +38,7 @@ def test_dask_local_cluster_runs_the_points_and_reports_the_failing_one(tmp_path
     assert store.summary() == {"complete": 3, "failed": 1, "corrupt": 0}
     assert store.summary("packings") == {"complete": 1, "failed": 1, "corrupt": 0}
     prov = [store.read_json(r["key"], "provenance.json") for r in result.completed]
-    assert {p["numba_cache_dir"] for p in prov} != {""}  # the cache reached the workers
+    # the workers compiled into the shared cache of this source tree (conftest's NUMBA_CACHE_DIR)
+    assert {p["numba_cache_dir"] for p in prov} == {str(cache_dir())}
     ds = collect(expand(spec), store)
     assert np.isfinite(ds["Delta"].sel(phi=0.86)).all() and np.isnan(ds["Delta"].sel(phi=0.3)).all()

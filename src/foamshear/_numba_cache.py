@@ -1,0 +1,75 @@
+"""Numba's on-disk cache, in a directory named by the kernels' sources.
+
+Numba decides that a cached function is stale from the time stamp of *its own* source file
+only.  A kernel compiles the functions it calls into itself, so after an edit of
+``potentials.pair_spring`` the cached ``_kernels.integrate.advance_gear5`` still runs the old
+pair law, silently, until ``integrate.py`` itself changes.  (Seen here: an edit that added a
+column to the pair table left the cached integrator reading the old layout, and runs blew up.)
+
+So the cache lives in a subdirectory ``foamshear-<digest>`` of the usual place, the digest being
+a SHA-256 of every package file that holds numba code (`NUMBA_SOURCES`; a test checks the list
+is complete).  Any change to a kernel source gives a fresh, self-consistent cache; an unchanged
+tree reuses its cache.  The usual place is ``$NUMBA_CACHE_DIR`` when set (the tests, the sweep's
+workers), else the package's ``_kernels/__pycache__`` when writable, else
+``$XDG_CACHE_HOME/foamshear`` (``~/.cache/foamshear``).
+
+`configure` runs when this module is imported, which ``foamshear/__init__.py`` does before
+anything else: numba picks a function's cache directory when the function is decorated.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+import numba
+
+__all__ = ["NUMBA_SOURCES", "cache_dir", "configure", "sources_digest"]
+
+_ROOT = Path(__file__).resolve().parent
+
+#: Package files (relative to the package) that define or configure numba functions.
+NUMBA_SOURCES: tuple[str, ...] = (
+    "potentials.py",
+    "_kernels/__init__.py",
+    "_kernels/_flags.py",
+    "_kernels/fire.py",
+    "_kernels/forces.py",
+    "_kernels/integrate.py",
+    "_kernels/neighbors.py",
+    "_kernels/sampling.py",
+)
+
+
+def sources_digest() -> str:
+    """First 16 hex digits of the SHA-256 of `NUMBA_SOURCES` (names and contents)."""
+    h = hashlib.sha256()
+    for name in NUMBA_SOURCES:
+        h.update(name.encode())
+        h.update((_ROOT / name).read_bytes())
+    return h.hexdigest()[:16]
+
+
+def cache_dir(base: str | os.PathLike[str] | None = None) -> Path:
+    """Cache directory of this source tree under ``base`` (default: see the module docstring)."""
+    if base is None:
+        base = os.environ.get("NUMBA_CACHE_DIR") or None
+    if base is None:
+        in_tree = _ROOT / "_kernels" / "__pycache__"
+        if os.access(in_tree if in_tree.exists() else in_tree.parent, os.W_OK):
+            base = in_tree
+        else:
+            xdg = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+            base = Path(xdg) / "foamshear"
+    return Path(base) / f"foamshear-{sources_digest()}"
+
+
+def configure() -> Path:
+    """Point numba's cache at `cache_dir` (for functions decorated from now on)."""
+    path = cache_dir()
+    numba.config.CACHE_DIR = str(path)  # type: ignore[attr-defined]  # set by numba at run time
+    return path
+
+
+configure()

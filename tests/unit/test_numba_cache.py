@@ -1,0 +1,60 @@
+"""The numba cache directory follows every kernel source, not only each function's own file."""
+
+from __future__ import annotations
+
+import re
+import shutil
+from pathlib import Path
+
+import numba
+
+from foamshear import _numba_cache
+from foamshear._kernels.forces import compute_forces
+from foamshear._kernels.integrate import advance_gear5
+
+PACKAGE = Path(_numba_cache.__file__).resolve().parent
+
+
+def test_every_file_with_numba_functions_is_hashed():
+    defining = {
+        p.relative_to(PACKAGE).as_posix()
+        for p in PACKAGE.rglob("*.py")
+        if re.search(r"^@njit", p.read_text(), flags=re.MULTILINE)
+    }
+    assert defining  # the scan found the kernels
+    assert defining <= set(_numba_cache.NUMBA_SOURCES)
+    assert all((PACKAGE / name).is_file() for name in _numba_cache.NUMBA_SOURCES)
+
+
+def test_digest_changes_with_a_callee_in_another_file(tmp_path, monkeypatch):
+    copy = tmp_path / "foamshear"
+    shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(_numba_cache, "_ROOT", copy)
+    before = _numba_cache.sources_digest()
+    assert before == _numba_cache.sources_digest()
+    (copy / "reproduce.py").write_text("# not numba code\n")
+    assert _numba_cache.sources_digest() == before
+    # the edit that a per-file time stamp misses: the pair law, compiled into the integrator
+    law = copy / "potentials.py"
+    law.write_text(law.read_text().replace("overlap * inv_sij / r", "overlap * inv_sij / r  "))
+    after = _numba_cache.sources_digest()
+    assert after != before
+    assert _numba_cache.cache_dir(tmp_path).name == f"foamshear-{after}"
+
+
+def test_kernels_cache_under_the_digest_directory():
+    expected = _numba_cache.cache_dir()
+    assert Path(numba.config.CACHE_DIR) == expected
+    for kernel in (compute_forces, advance_gear5):
+        assert Path(kernel._cache._cache_path).is_relative_to(expected)
+
+
+def test_default_base_without_the_environment(monkeypatch, tmp_path):
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.delenv("XDG_CACHE_HOME", raising=False)
+    path = _numba_cache.cache_dir()
+    assert path.name.startswith("foamshear-")
+    in_tree = PACKAGE / "_kernels" / "__pycache__"
+    assert path.parent in (in_tree, Path.home() / ".cache" / "foamshear")
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    assert _numba_cache.cache_dir().parent == tmp_path
