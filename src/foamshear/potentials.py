@@ -59,7 +59,7 @@ def damping_law_code(name: str) -> int:
 
 
 @njit(cache=True, inline="always")
-def pair_spring(dx, dy, r, sij):
+def pair_spring(dx, dy, r, inv_sij):
     """Linear-spring repulsion between two overlapping disks.
 
     Parameters
@@ -67,9 +67,10 @@ def pair_spring(dx, dy, r, sij):
     dx, dy : float
         Components of r_ij = r_i − r_j [σ] (minimum image).
     r : float
-        |r_ij| [σ], with 0 < r < sij.
-    sij : float
-        Mean diameter σ_ij [σ].
+        |r_ij| [σ], with 0 < r < σ_ij.
+    inv_sij : float
+        Inverse mean diameter 1/σ_ij [1/σ], precomputed per pair (``neighbors.build_pairs``): the
+        spring then costs one division, the force loop's throughput limit with the square root.
 
     Returns
     -------
@@ -78,8 +79,8 @@ def pair_spring(dx, dy, r, sij):
     energy : float
         U_ij = (ε/2)(1 − r/σ_ij)² [ε].
     """
-    overlap = 1.0 - r / sij
-    fmag = overlap / (sij * r)  # (1/σ_ij)(1 − r/σ_ij) / r, so that f = fmag * r_ij
+    overlap = 1.0 - r * inv_sij
+    fmag = overlap * inv_sij / r  # (1/σ_ij)(1 − r/σ_ij) / r, so that f = fmag * r_ij
     return fmag * dx, fmag * dy, 0.5 * overlap * overlap
 
 

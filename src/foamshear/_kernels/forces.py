@@ -28,8 +28,8 @@ def compute_forces(pos, vel, roles, top, bottom, pi, pj, off, ly, b, law, v_wall
         Indices of the wall bubbles.
     pi, pj : ndarray of shape (n_pairs,), uint32
         Verlet list (unsigned: no wraparound test on the indices, see ``foamshear._kernels``).
-    off : ndarray of shape (n_pairs, 3)
-        Image offsets and σ_ij of the pairs (``neighbors.build_pairs``) [σ].
+    off : ndarray of shape (n_pairs, 4)
+        Image offsets, σ_ij [σ] and 1/σ_ij [1/σ] of the pairs (``neighbors.build_pairs``).
     ly : float
         Gap L_y, for the reservoir law's affine flow [σ].
     b : float
@@ -64,7 +64,7 @@ def compute_forces(pos, vel, roles, top, bottom, pi, pj, off, ly, b, law, v_wall
         if r2 >= sij * sij:
             continue
         r = math.sqrt(r2)
-        fx, fy, u = pair_spring(dx, dy, r, sij)
+        fx, fy, u = pair_spring(dx, dy, r, off[k, 3])
         dvx = vel[i, 0] - vel[j, 0]
         dvy = vel[i, 1] - vel[j, 1]
         gx, gy = pair_damping(dx, dy, r, dvx, dvy, b, law)
@@ -155,7 +155,7 @@ def pair_stress(pos, vel, roles, mass, pi, pj, off, lx, ly, b, law, out):
         w = _gap_fraction(pos[i, 1], pos[j, 1], ly) / area
         if w == 0.0:
             continue
-        fx, fy, _u = pair_spring(dx, dy, r, sij)
+        fx, fy, _u = pair_spring(dx, dy, r, off[k, 3])
         gx, gy = pair_damping(dx, dy, r, vel[i, 0] - vel[j, 0], vel[i, 1] - vel[j, 1], b, law)
         out[0, 0, 0] -= w * fx * dx
         out[0, 0, 1] -= w * fx * dy

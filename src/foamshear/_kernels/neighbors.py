@@ -55,10 +55,11 @@ def build_pairs(pos, diam, roles, lx, hy, skin, skip_wall_pairs):
     -------
     pi, pj : ndarray of shape (n_pairs,), uint32
         Sorted by i; the list does not depend on the traversal of the cells.
-    off : ndarray of shape (n_pairs, 3)
+    off : ndarray of shape (n_pairs, 4)
         Per pair: the image offsets (columns 0, 1) — the minimum-image separation is
         r_i − r_j − off[:, :2], valid while the list is, i.e. while no bubble has moved more than
-        half the skin — and σ_ij (column 2).
+        half the skin — σ_ij (column 2) and 1/σ_ij (column 3, so that the force loop needs one
+        division per contact, not two).
     """
     n = pos.shape[0]
     rc = skin
@@ -154,8 +155,8 @@ def _scan(wx, wy, diam, roles, lx, hy, skin, skip_wall_pairs, small, ncx, ncy, h
 
 @njit(cache=True)
 def _pair_table(pos, diam, pi, pj, lx, hy):
-    """Image offsets (multiples of the periods) and σ_ij of each pair."""
-    off = np.zeros((pi.shape[0], 3))
+    """Image offsets (multiples of the periods), σ_ij and 1/σ_ij of each pair."""
+    off = np.zeros((pi.shape[0], 4))
     for k in range(pi.shape[0]):
         i = pi[k]
         j = pj[k]
@@ -163,6 +164,7 @@ def _pair_table(pos, diam, pi, pj, lx, hy):
         if hy > 0.0:
             off[k, 1] = hy * math.floor((pos[i, 1] - pos[j, 1]) / hy + 0.5)
         off[k, 2] = 0.5 * (diam[i] + diam[j])
+        off[k, 3] = 1.0 / off[k, 2]
     return off
 
 
