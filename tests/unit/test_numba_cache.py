@@ -36,7 +36,7 @@ def test_digest_changes_with_a_callee_in_another_file(tmp_path, monkeypatch):
     assert _numba_cache.sources_digest() == before
     # the edit that a per-file time stamp misses: the pair law, compiled into the integrator
     law = copy / "potentials.py"
-    law.write_text(law.read_text().replace("overlap * inv_sij / r", "overlap * inv_sij / r  "))
+    law.write_text(law.read_text() + "\nEXTRA_LAW = 1\n")
     after = _numba_cache.sources_digest()
     assert after != before
     assert _numba_cache.cache_dir(tmp_path).name == f"foamshear-{after}"
