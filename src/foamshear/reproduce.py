@@ -296,21 +296,13 @@ def estimate_steps(point: StatePoint, dt_max: float) -> int:
 
 
 def _default_dt(packing: Any, point: StatePoint) -> float:
-    """The engine's default step for this packing, damping and protocol (`DT_SAFETY`)."""
-    from foamshear.integrators import network_rates, stable_dt
-    from foamshear.simulation import DT_SAFETY
+    """The point's step: its explicit ``dt``, else the engine's default (`default_dt`)."""
+    from foamshear.simulation import default_dt
 
     if point.run.dt is not None:
         return float(point.run.dt)
-    lam_k, lam_b = network_rates(
-        np.asarray(packing.positions),
-        np.asarray(packing.diameters),
-        np.asarray(packing.roles),
-        packing.lx,
-        point.run.damping,
-        point.run.mass,
-    )
-    return DT_SAFETY[point.protocol] * stable_dt(point.run.integrator, lam_k, lam_b)
+    run = point.run
+    return default_dt(packing, run.integrator, run.damping, run.mass, point.protocol)
 
 
 def _plan(store: Store, points: list[StatePoint], log: Log) -> dict[str, Any]:

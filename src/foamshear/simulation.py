@@ -47,6 +47,7 @@ from foamshear.protocols import Oscillatory, Protocol, Steady
 __all__ = [
     "Run",
     "SimulationError",
+    "default_dt",
     "simulate_oscillatory",
     "simulate_steady",
 ]
@@ -280,6 +281,33 @@ def _memory_order(positions: NDArray[np.float64], roles: NDArray[np.int8]) -> ND
         idx = np.flatnonzero(roles == role)
         parts.append(idx[np.lexsort((positions[idx, 0], strip[idx]))])
     return np.concatenate(parts).astype(np.int64)
+
+
+def default_dt(
+    packing: Packing,
+    integrator: str = "gear",
+    damping: float = 2.0,
+    mass: float = 1.0,
+    protocol: str = "oscillatory",
+) -> float:
+    """The step a run of this packing takes when ``dt`` is left out [τ].
+
+    ``DT_SAFETY[protocol]`` × the stability limit of the integrator on the packing's contact
+    network (``integrators.stable_dt`` of ``integrators.network_rates``).
+
+    Parameters
+    ----------
+    packing : Packing
+    integrator : {"gear", "verlet"}
+    damping : float
+        Damping coefficient b* [√(εm)/σ].
+    mass : float
+        Bubble mass [m].
+    protocol : {"oscillatory", "steady"}
+    """
+    if protocol not in DT_SAFETY:
+        raise ValueError(f"protocol={protocol!r} is not known; allowed: {', '.join(DT_SAFETY)}")
+    return _choose_dt(packing, integrator, damping, mass, None, protocol)[0]
 
 
 def _choose_dt(

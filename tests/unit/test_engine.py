@@ -7,7 +7,14 @@ import pytest
 import xarray as xr
 
 from foamshear.packing import Packing, make_packing
-from foamshear.simulation import Run, SimulationError, simulate_oscillatory, simulate_steady
+from foamshear.simulation import (
+    DT_SAFETY,
+    Run,
+    SimulationError,
+    default_dt,
+    simulate_oscillatory,
+    simulate_steady,
+)
 
 
 def test_same_seed_same_packing_and_run():
@@ -125,6 +132,21 @@ def test_bad_run_parameters(small_packing, kwargs, match):
 def test_bad_steady_parameters(small_packing):
     with pytest.raises(ValueError, match="shear_rate"):
         simulate_steady(small_packing, shear_rate=0.0)
+
+
+def test_default_dt_is_the_step_runs_take(small_packing):
+    osc = simulate_oscillatory(small_packing, omega=0.4, cycles=1, transient_cycles=0, n_phase=8)
+    steady = simulate_steady(small_packing, shear_rate=0.05, strain=0.05, min_time=1.0, n_samples=4)
+    dt_osc = default_dt(small_packing, protocol="oscillatory")
+    dt_steady = default_dt(small_packing, protocol="steady")
+    # a run divides its sample interval into whole steps no longer than the default
+    assert dt_osc * (1 - 0.2) < osc.dataset.attrs["dt"] <= dt_osc * (1 + 1e-12)
+    assert dt_steady * (1 - 0.2) < steady.dataset.attrs["dt"] <= dt_steady * (1 + 1e-12)
+    ratio = DT_SAFETY["steady"] / DT_SAFETY["oscillatory"]
+    assert dt_steady / dt_osc == pytest.approx(ratio, rel=1e-12)
+    assert default_dt(small_packing, damping=4.0) < dt_osc  # stiffer damping, smaller step
+    with pytest.raises(ValueError, match="protocol='creep' is not known; allowed: oscillatory"):
+        default_dt(small_packing, protocol="creep")
 
 
 def test_unreadable_packing_file(tmp_path):
