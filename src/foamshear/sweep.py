@@ -464,14 +464,16 @@ def estimate_cost(point: StatePoint) -> float:
 
     Simulated time (oscillatory: (cycles + transient_cycles)·2π/ω; steady: max(strain/γ̇,
     min_time)) times N_t times max(b*, 0.2), since the default step shrinks as 1/b* at large
-    damping.
+    damping, over the protocol's step margin ``DT_SAFETY[protocol]`` (steps ∝ 1/step).
     """
+    from foamshear.simulation import DT_SAFETY
+
     run = point.run
     if isinstance(run, OscillatoryConfig):
         t = (run.cycles + run.transient_cycles) * 2 * math.pi / run.omega
     else:
         t = max(run.strain / run.shear_rate, run.min_time)
-    return t * point.packing.n_total * max(run.damping, 0.2)
+    return t * point.packing.n_total * max(run.damping, 0.2) / DT_SAFETY[point.protocol]
 
 
 # ------------------------------------------------------------------------------------------------

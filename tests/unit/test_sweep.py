@@ -14,6 +14,7 @@ from foamshear.sweep import (
     SweepError,
     SweepSpec,
     collect,
+    estimate_cost,
     expand,
     load_spec,
     run_sweep,
@@ -48,6 +49,26 @@ def test_flat_keys_tables_ranges_and_grids_expand_to_the_product() -> None:
     assert sorted({p.run.shear_rate for p in steady}) == pytest.approx([0.1, 0.2, 0.3])
     assert {p.run.damping for p in pts} == {2.0} and {p.run.cycles for p in osc} == {2}
     assert len({p.packing_key for p in pts}) == 2  # one packing per phi, shared by all its runs
+
+
+def test_cost_counts_steps_with_the_protocols_step_margin() -> None:
+    from foamshear.simulation import DT_SAFETY
+
+    t = 2 * np.pi / 0.01  # one cycle at ω = 0.01 and a steady run of the same length
+    spec = SweepSpec.from_dict(
+        {
+            "n_total": 80,
+            "damping": [1.0, 2.0],
+            "oscillatory": {"omega": [0.01, 0.1], "cycles": 1, "transient_cycles": 0},
+            "steady": {"shear_rate": 0.5 / t, "strain": 0.5, "min_time": 1.0},
+        }
+    )
+    cost = {(p.protocol, p.run.damping, getattr(p.run, "omega", None)): estimate_cost(p)
+            for p in expand(spec)}  # fmt: skip
+    assert cost["oscillatory", 2.0, 0.01] == pytest.approx(10 * cost["oscillatory", 2.0, 0.1])
+    assert cost["oscillatory", 2.0, 0.01] == pytest.approx(2 * cost["oscillatory", 1.0, 0.01])
+    ratio = DT_SAFETY["oscillatory"] / DT_SAFETY["steady"]  # same time, smaller steady step
+    assert cost["steady", 2.0, None] == pytest.approx(ratio * cost["oscillatory", 2.0, 0.01])
 
 
 def test_grids_are_a_union_without_duplicates_and_override_the_top() -> None:
