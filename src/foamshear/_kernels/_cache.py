@@ -35,6 +35,7 @@ NUMBA_SOURCES: tuple[str, ...] = (
     "_kernels/__init__.py",
     "_kernels/_cache.py",
     "_kernels/_flags.py",
+    "_kernels/blocked.py",
     "_kernels/fire.py",
     "_kernels/forces.py",
     "_kernels/integrate.py",

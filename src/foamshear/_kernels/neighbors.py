@@ -112,7 +112,8 @@ def build_pairs(state, params, skip_wall_pairs):
     pi = pi[:count].copy()
     pj = pj[:count].copy()
     shift, sigma, inv_sigma = _pair_table(pos, diam, pi, pj, lx, hy)
-    return PairList(pi, pj, shift, sigma, inv_sigma, pos.copy())
+    none = np.zeros(0, np.int64)
+    return PairList(pi, pj, shift, sigma, inv_sigma, pos.copy(), none, none)
 
 
 @njit(cache=True, fastmath=FASTMATH)

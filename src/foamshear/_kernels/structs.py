@@ -109,6 +109,12 @@ class PairList(NamedTuple):
         1/σ_ij [1/σ], so that the force loop needs one division per contact, not two.
     ref : ndarray of shape (N, 2)
         Positions at which the list was built [σ].
+    blocks : ndarray of shape (n_blocks + 1,), int64
+        Empty for the serial kernels' list.  For the threaded kernels (``blocked``) the pairs
+        are grouped by block, those of block b being ``blocks[b] .. blocks[b + 1] − 1``, and
+        ``block_of`` holds each bubble's block.
+    block_of : ndarray of shape (N,) or (0,), int64
+        Block of each bubble at the build (threaded kernels only).
     """
 
     i: NDArray[np.uint32]
@@ -117,6 +123,8 @@ class PairList(NamedTuple):
     sigma: NDArray[np.float64]
     inv_sigma: NDArray[np.float64]
     ref: NDArray[np.float64]
+    blocks: NDArray[np.int64]
+    block_of: NDArray[np.int64]
 
 
 class Params(NamedTuple):

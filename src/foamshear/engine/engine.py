@@ -37,9 +37,18 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from foamshear._kernels.blocked import (
+    advance_gear5_blocked,
+    advance_verlet_blocked,
+    build_pairs_blocked,
+    compute_forces_blocked,
+    observe_blocked,
+    sample_blocked,
+)
 from foamshear._kernels.forces import compute_forces, observe
 from foamshear._kernels.integrate import (
     BLOWUP_PAIR_ENERGY,
@@ -69,6 +78,7 @@ from foamshear.model.protocols import Oscillatory, Protocol
 
 __all__ = [
     "SKIN",
+    "THREADED_ABOVE",
     "Action",
     "At",
     "Engine",
@@ -83,6 +93,31 @@ __all__ = [
 
 #: Verlet-list skin [σ].
 SKIN = 0.4
+
+#: From this many bubbles on, an engine left to choose (``threads=None``) runs the threaded
+#: kernels (`foamshear._kernels.blocked`) on all of numba's threads; below, the serial ones,
+#: whose per-step cost is then smaller than the threads' start-up (`benchmarks/scaling.py`).
+THREADED_ABOVE = 4096
+
+
+def resolve_threads(threads: int | None, n_bubbles: int) -> int:
+    """Threads an engine runs with: ``threads``, or by `THREADED_ABOVE` when None.
+
+    1 means the serial kernels; more the threaded ones, whose results do not depend on the
+    number (`foamshear._kernels.blocked`).  With ``threads=None`` above the threshold the
+    threaded kernels run even where numba has a single thread, so that a run's numbers do not
+    depend on the machine's core count.  Returns 0 for "threaded, with numba's thread count".
+    """
+    most = int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
+    if threads is None:
+        return 0 if n_bubbles >= THREADED_ABOVE else 1
+    if isinstance(threads, bool) or int(threads) != threads or not 1 <= int(threads) <= most:
+        raise ParameterError(
+            "threads",
+            f"must be an integer from 1 to {most}, numba's thread count (got {threads!r})",
+            f"an integer, 1 ≤ threads ≤ {most} (NUMBA_NUM_THREADS)",
+        )
+    return int(threads)
 
 
 class SimulationError(RuntimeError):
@@ -317,6 +352,11 @@ class Engine:
     rebuild_every : int, optional
         Build a fresh Verlet list at every multiple of this many steps (a multiple of ``chunk``),
         so that snapshots taken there resume bit for bit.
+    threads : int, optional
+        1: the serial kernels; 2 or more (at most numba's ``NUMBA_NUM_THREADS``): the threaded
+        kernels, whose results are the same bit for bit for any thread count and differ from the
+        serial ones by round-off.  Default: `resolve_threads` (threaded from `THREADED_ABOVE`
+        bubbles).
 
     Notes
     -----
@@ -344,6 +384,7 @@ class Engine:
         integrator: str = default(EngineParams, "integrator"),
         chunk: int = default(EngineParams, "chunk"),
         rebuild_every: int | None = default(EngineParams, "rebuild_every"),
+        threads: int | None = default(EngineParams, "threads"),
     ) -> None:
         run = validate(
             EngineParams,
@@ -355,8 +396,11 @@ class Engine:
                 "integrator": integrator,
                 "chunk": chunk,
                 "rebuild_every": rebuild_every,
+                "threads": threads,
             },
         )
+        self._threads = resolve_threads(run.threads, packing.n_total)
+        self._blocked = self._threads != 1
         self._chunk = run.chunk
         if run.rebuild_every is not None and run.rebuild_every % run.chunk:
             raise ParameterError(
@@ -372,7 +416,19 @@ class Engine:
         self._damping_law = run.damping_law
         self._mass = float(run.mass)
         self._integrator = run.integrator
-        self._kernel = advance_gear5 if run.integrator == "gear" else advance_verlet
+        if self._blocked:
+            gear = run.integrator == "gear"
+            self._kernel = advance_gear5_blocked if gear else advance_verlet_blocked
+            self._build, self._forces = build_pairs_blocked, compute_forces_blocked
+            self._observe, self._sample = observe_blocked, sample_blocked
+        else:
+            self._kernel = advance_gear5 if run.integrator == "gear" else advance_verlet
+            self._build, self._forces, self._observe, self._sample = (
+                build_pairs,
+                compute_forces,
+                observe,
+                sample,
+            )
         self.step = 0
         self._observers: list[Observer] = []
         self._version = 0  # counts attach and detach calls
@@ -467,6 +523,11 @@ class Engine:
     def chunk(self) -> int:
         """Most steps per kernel call; calls end at its multiples."""
         return self._chunk
+
+    @property
+    def threads(self) -> int:
+        """Kernel threads: 1 for the serial kernels, else the threaded kernels' thread count."""
+        return self._threads or int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
 
     @property
     def rebuild_every(self) -> int | None:
@@ -632,6 +693,8 @@ class Engine:
     def _run(self, start: int, end: int, observe_start: bool) -> int:
         if observe_start:
             self._notify(self.step)
+        if self._blocked:
+            numba.set_num_threads(self.threads)
         chunk, every = self._chunk, self._rebuild_every
         kernel, state, params = self._kernel, self._state, self._params
         attached, due, version = self._schedule(self.step)
@@ -709,7 +772,7 @@ class Engine:
 
     def rebuild(self) -> None:
         """Build a fresh Verlet list from the current positions."""
-        self._pairs = build_pairs(self._state, self._params, True)
+        self._pairs = self._build(self._state, self._params, True)
 
     # -- measuring --------------------------------------------------------------------------------
     def measure(self, bins: Bins | None = None) -> Measurement:
@@ -732,14 +795,14 @@ class Engine:
         vb = float(self._protocol.velocity(self.time))
         ux = ux_rms = vx = vx_rms = None
         if bins is None:
-            obs = observe(self._scratch, self._pairs, self._params, vb, self._stress)
+            obs = self._observe(self._scratch, self._pairs, self._params, vb, self._stress)
         else:
             if bins is not self._bins:
                 members = bin_members(self._packing, bins)
                 self._bin_of = np.ascontiguousarray(members[self._order])
                 self._bins = bins
             ux, ux_rms, vx, vx_rms = np.empty((4, bins.n_bins))
-            obs = sample(
+            obs = self._sample(
                 self._scratch, self._pairs, self._params, vb, self._stress, self._bin_of,
                 BinStats(ux, ux_rms, vx, vx_rms),
             )  # fmt: skip
@@ -788,7 +851,7 @@ class Engine:
         self._place_walls()
         self.rebuild()
         vb = float(self._protocol.velocity(self.time))
-        self._obs = compute_forces(st, self._pairs, self._params, vb)
+        self._obs = self._forces(st, self._pairs, self._params, vb)
         self._acc = Accumulators(0.0, 0.0, self._obs.wall_power, self._obs.dissipation_rate, 0)
         # Gear history: r1 = dt v, r2 = dt²/2 a, higher derivatives zero (walls: unused)
         st.r2[:] = 0.5 * self._dt**2 * st.force / self._mass

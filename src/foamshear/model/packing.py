@@ -5,6 +5,12 @@ x ∈ [0, L_x), y ∈ [−L_y/8, 9L_y/8) at packing fraction φ (sum of disk are
 them with FIRE to the nearest local energy minimum with periodic boundaries in x and y, and then
 splits them into the bottom wall (y < 0), the interior (0 ≤ y ≤ L_y) and the top wall (y > L_y).
 
+Above `LARGE_PACKING` bubbles the same random start is put in a memory order of 2σ strips by x
+(so that the pair loop stays in cache), and relaxed by the threaded FIRE
+(`foamshear._kernels.blocked`, the same result for any number of threads) with the larger
+largest step `LARGE_DT_MAX`, which takes about a third of the steps there.  Packings up to
+`LARGE_PACKING` bubbles, all those of the paper and the studies, are made as they always were.
+
 GSD layout (frame 0), readable by OVITO and freud:
 
 * ``configuration.box = [L_x, 1.25 L_y, 0, 0, 0, 0]``, ``configuration.dimensions = 2``;
@@ -29,11 +35,21 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from foamshear._kernels.blocked import fire_minimize_blocked
 from foamshear._kernels.fire import fire_minimize
 from foamshear._kernels.structs import FireParams
 from foamshear.model.params import PackingParams, ParameterError, default, validate
 
-__all__ = ["BOTTOM", "INTERIOR", "ROLE_NAMES", "TOP", "Packing", "make_packing"]
+__all__ = [
+    "BOTTOM",
+    "INTERIOR",
+    "LARGE_DT_MAX",
+    "LARGE_PACKING",
+    "ROLE_NAMES",
+    "TOP",
+    "Packing",
+    "make_packing",
+]
 
 BOTTOM = 0
 INTERIOR = 1
@@ -42,6 +58,12 @@ ROLE_NAMES = ("bottom", "interior", "top")
 
 #: Skin of the Verlet list used while relaxing [σ].
 _FIRE_SKIN = 0.4
+
+#: Packings of more bubbles than this are relaxed by the threaded FIRE (module docstring).
+LARGE_PACKING = 8192
+
+#: FIRE's largest step [τ] for those; 0.2 below.
+LARGE_DT_MAX = 0.5
 
 
 @dataclass(frozen=True)
@@ -294,6 +316,10 @@ def make_packing(
     diam[n_small:] = size_ratio
     rng.shuffle(diam)
     pos = np.column_stack([rng.uniform(0, lx, n_total), rng.uniform(-ly / 8, 9 * ly / 8, n_total)])
+    large = n_total > LARGE_PACKING
+    if large:  # memory order: 2σ strips by x
+        order = np.lexsort((pos[:, 0], np.floor(pos[:, 1] / 2.0)))
+        pos, diam = pos[order], diam[order]
     pos = np.ascontiguousarray(pos)
     fire = FireParams(
         lx=float(lx),
@@ -302,9 +328,9 @@ def make_packing(
         ftol=float(ftol),
         max_steps=int(max_steps),
         dt0=0.02,
-        dt_max=0.2,
+        dt_max=LARGE_DT_MAX if large else 0.2,
     )
-    relaxed = fire_minimize(pos, diam, fire)
+    relaxed = (fire_minimize_blocked if large else fire_minimize)(pos, diam, fire)
     if relaxed.fmax >= ftol:
         raise RuntimeError(
             f"FIRE did not converge in {relaxed.n_steps} steps (largest force "

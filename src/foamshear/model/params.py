@@ -134,6 +134,12 @@ class EngineParams(RunParams):
     rebuild_every: int | None = Field(
         None, ge=1, description="steps between Verlet lists built whatever the displacements"
     )
+    threads: int | None = Field(
+        None,
+        ge=1,
+        description="kernel threads: 1 the serial kernels, ≥ 2 the threaded ones; default: "
+        "the threaded kernels on every core from THREADED_ABOVE bubbles, the serial below",
+    )
 
 
 class OscillatoryParams(RunParams):

@@ -1,0 +1,634 @@
+"""Threaded kernels: the pair loop over blocks of bubbles that no two threads share.
+
+The colouring
+-------------
+At every list build the bubbles are sorted into horizontal bands, the *blocks*, of height
+h ≥ r_c = max σ_i + skin by their height at the build (`build_pairs_blocked`).  A pair of the
+list is closer than r_c, so it joins bubbles of one block or of two adjacent ones; it belongs to
+the lower block b (in a periodic y, a pair across the seam belongs to the last block) and its
+force is written to bubbles of blocks b and b + 1 only.  So all even blocks can run at once,
+then all odd ones: no two threads ever write the same bubble, without locks or per-thread force
+copies.  With a periodic y the number of blocks is even, so that the last block (odd) and block
+0 (even) are never written by the same colour.
+
+Every sum has a fixed order, set by the blocks and the list order, never by the threads: the
+pair forces of a bubble are added block by block, the energies, the stress and the FIRE norms
+are per-block or per-chunk partial sums added in index order.  The results are therefore the
+same bit for bit for any number of threads (one included), and differ from the serial kernels
+(`forces`, `integrate`, `fire`: pairs in list order) by round-off only.
+
+Each kernel here is the threaded twin of a serial one, with the same arguments and results:
+`compute_forces_blocked` of ``forces.compute_forces``, `pair_stress_blocked` of
+``forces.pair_stress``, `advance_gear5_blocked` and `advance_verlet_blocked` of the integrators,
+`fire_minimize_blocked` of ``fire.fire_minimize``.  The number of threads is numba's
+(``numba.set_num_threads``), set by the caller.
+"""
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from ._flags import FASTMATH
+from .forces import INTERIOR, _gap_fraction
+from .integrate import (
+    BLOWUP_PAIR_ENERGY,
+    G5_C0,
+    G5_C1,
+    G5_C3,
+    G5_C4,
+    _account,
+    _correct_predict,
+    _moved2,
+    _not_evaluated,
+    drive,
+    place_walls,
+)
+from .neighbors import build_pairs, max_displacement2
+from .potentials import RESERVOIR, pair_damping, pair_spring
+from .sampling import bin_stats
+from .structs import FIXED, FireResult, Observables, PairList, Params, State
+
+#: Bubbles per chunk of the per-bubble loops (their partial sums are added in chunk order).
+CHUNK = 512
+
+
+@njit(cache=True)
+def build_pairs_blocked(state, params, skip_wall_pairs):
+    """The pair list of ``neighbors.build_pairs``, grouped by block (module docstring).
+
+    Returns
+    -------
+    PairList
+        The pairs of block b at ``blocks[b] .. blocks[b + 1] − 1``, in list order within a block;
+        ``block_of`` the block of every bubble.
+    """
+    serial = build_pairs(state, params, skip_wall_pairs)
+    pos = state.pos
+    diam = state.diam
+    n = pos.shape[0]
+    rc = params.skin
+    for i in range(n):
+        rc = max(rc, diam[i] + params.skin)
+    hy = params.hy
+    y = np.empty(n)
+    if hy > 0.0:
+        for i in range(n):
+            y[i] = pos[i, 1] - hy * math.floor(pos[i, 1] / hy)
+        y0 = 0.0
+        span = hy
+        nb = int(span // rc)
+        if nb % 2 == 1:
+            nb -= 1
+        if nb < 2:
+            nb = 1
+    else:
+        y0 = pos[0, 1]
+        y1 = pos[0, 1]
+        for i in range(n):
+            y[i] = pos[i, 1]
+            y0 = min(y0, y[i])
+            y1 = max(y1, y[i])
+        span = y1 - y0 + 1e-9
+        nb = max(int(span // rc), 1)
+    h = span / nb
+    block_of = np.empty(n, np.int64)
+    for i in range(n):
+        block_of[i] = min(int((y[i] - y0) / h), nb - 1)
+    pi = serial.i
+    pj = serial.j
+    npairs = pi.shape[0]
+    owner = np.empty(npairs, np.int64)
+    count = np.zeros(nb + 1, np.int64)
+    for k in range(npairs):
+        bi = block_of[pi[k]]
+        bj = block_of[pj[k]]
+        b = min(bi, bj)
+        if max(bi, bj) - b > 1:  # across the periodic seam: the last block's
+            b = nb - 1
+        owner[k] = b
+        count[b + 1] += 1
+    blocks = np.zeros(nb + 1, np.int64)
+    for b in range(nb):
+        blocks[b + 1] = blocks[b] + count[b + 1]
+    fill = blocks[:nb].copy()
+    order = np.empty(npairs, np.int64)
+    for k in range(npairs):  # stable counting sort by block
+        b = owner[k]
+        order[fill[b]] = k
+        fill[b] += 1
+    shift = np.empty_like(serial.shift)
+    for m in range(npairs):
+        k = order[m]
+        shift[m, 0] = serial.shift[k, 0]
+        shift[m, 1] = serial.shift[k, 1]
+    return PairList(
+        pi[order], pj[order], shift, serial.sigma[order], serial.inv_sigma[order], serial.ref,
+        blocks, block_of,
+    )  # fmt: skip
+
+
+@njit(cache=True, fastmath=FASTMATH, parallel=True)
+def _zero(a):
+    """a[:] = 0 for an (N, 2) array, in parallel."""
+    for i in prange(a.shape[0]):
+        a[i, 0] = 0.0
+        a[i, 1] = 0.0
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _block_forces(state, pairs, params, k0, k1, out):
+    """Pair forces of the pairs k0 .. k1 − 1 added to ``state.force``; ``out`` gets their energy
+    [ε], contacts, dissipation rate [ε/τ] and largest pair energy [ε] (the loop of
+    ``forces.compute_forces``, compiled as a plain function: numba's parallel loops compile
+    their bodies less tightly)."""
+    pos = state.pos
+    vel = state.vel
+    force = state.force
+    pi = pairs.i
+    pj = pairs.j
+    shift = pairs.shift
+    sigma = pairs.sigma
+    inv_sigma = pairs.inv_sigma
+    b = params.damping
+    law = params.law
+    energy = 0.0
+    ncont = 0
+    diss = 0.0
+    umax = 0.0
+    for k in range(k0, k1):
+        i = pi[k]
+        j = pj[k]
+        dx = pos[i, 0] - pos[j, 0] - shift[k, 0]
+        dy = pos[i, 1] - pos[j, 1] - shift[k, 1]
+        sij = sigma[k]
+        r2 = dx * dx + dy * dy
+        if r2 >= sij * sij:
+            continue
+        r = math.sqrt(r2)
+        fx, fy, u = pair_spring(dx, dy, r, inv_sigma[k])
+        dvx = vel[i, 0] - vel[j, 0]
+        dvy = vel[i, 1] - vel[j, 1]
+        gx, gy = pair_damping(dx, dy, r, dvx, dvy, b, law)
+        energy += u
+        umax = max(umax, u)
+        ncont += 1
+        diss -= gx * dvx + gy * dvy
+        fx += gx
+        fy += gy
+        force[i, 0] += fx
+        force[i, 1] += fy
+        force[j, 0] -= fx
+        force[j, 1] -= fy
+    out[0] = energy
+    out[1] = ncont
+    out[2] = diss
+    out[3] = umax
+
+
+@njit(cache=True, parallel=True)
+def _pair_phases(state, pairs, params):
+    """Add the pair forces to ``state.force`` (zeroed by the caller): even blocks, then odd.
+
+    Returns the energy [ε], contacts, dissipation rate [ε/τ] and largest pair energy [ε].
+    """
+    blocks = pairs.blocks
+    nb = blocks.shape[0] - 1
+    part = np.zeros((nb, 4))
+    for colour in range(2):
+        for q in prange((nb - colour + 1) // 2):
+            b = 2 * q + colour
+            _block_forces(state, pairs, params, blocks[b], blocks[b + 1], part[b])
+    energy = 0.0
+    ncont = 0.0
+    diss = 0.0
+    umax = 0.0
+    for b in range(nb):
+        energy += part[b, 0]
+        ncont += part[b, 1]
+        diss += part[b, 2]
+        umax = max(umax, part[b, 3])
+    return energy, int(ncont), diss, umax
+
+
+@njit(cache=True, fastmath=FASTMATH, parallel=True)
+def _reservoir(state, params, v_wall):
+    """The reservoir law's drag on the interior, added to ``state.force``; its dissipation."""
+    pos = state.pos
+    vel = state.vel
+    force = state.force
+    roles = state.roles
+    n = pos.shape[0]
+    b = params.damping
+    ly = params.ly
+    nch = (n + CHUNK - 1) // CHUNK
+    part = np.zeros(nch)
+    for c in prange(nch):
+        d = 0.0
+        for i in range(c * CHUNK, min(n, (c + 1) * CHUNK)):
+            if roles[i] == INTERIOR:
+                vaff = v_wall * pos[i, 1] / ly
+                gx = -b * (vel[i, 0] - vaff)
+                gy = -b * vel[i, 1]
+                force[i, 0] += gx
+                force[i, 1] += gy
+                d -= gx * vel[i, 0] + gy * vel[i, 1]
+        part[c] = d
+    diss = 0.0
+    for c in range(nch):
+        diss += part[c]
+    return diss
+
+
+@njit(cache=True)
+def _observables(state, params, v_wall, energy, ncont, diss, umax):
+    """Wall forces and power of the evaluation just made: its `Observables`."""
+    force = state.force
+    top = state.top
+    bottom = state.bottom
+    if params.law == RESERVOIR:
+        diss += _reservoir(state, params, v_wall)
+    ftx = 0.0
+    fty = 0.0
+    fbx = 0.0
+    fby = 0.0
+    for k in range(top.shape[0]):
+        ftx += force[top[k], 0]
+        fty += force[top[k], 1]
+    for k in range(bottom.shape[0]):
+        fbx += force[bottom[k], 0]
+        fby += force[bottom[k], 1]
+    return Observables(
+        energy, ncont, diss, ftx, fty, fbx, fby, -v_wall * ftx,
+        umax if energy == energy else np.nan,
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def compute_forces_blocked(state, pairs, params, v_wall):
+    """``forces.compute_forces`` with the threaded pair loop (``pairs`` from
+    `build_pairs_blocked`)."""
+    _zero(state.force)
+    energy, ncont, diss, umax = _pair_phases(state, pairs, params)
+    return _observables(state, params, v_wall, energy, ncont, diss, umax)
+
+
+@njit(cache=True, fastmath=FASTMATH, parallel=True)
+def pair_stress_blocked(state, pairs, params, out):
+    """``forces.pair_stress`` over the blocks in parallel (``pairs`` from
+    `build_pairs_blocked`); ``out`` is overwritten [ε/σ²]."""
+    pos = state.pos
+    vel = state.vel
+    roles = state.roles
+    pi = pairs.i
+    pj = pairs.j
+    shift = pairs.shift
+    sigma = pairs.sigma
+    inv_sigma = pairs.inv_sigma
+    blocks = pairs.blocks
+    mass = params.mass
+    ly = params.ly
+    b_damp = params.damping
+    law = params.law
+    area = params.lx * ly
+    nb = blocks.shape[0] - 1
+    part = np.zeros((nb, 8))
+    for b in prange(nb):
+        acc = np.zeros(8)
+        for k in range(blocks[b], blocks[b + 1]):
+            i = pi[k]
+            j = pj[k]
+            dx = pos[i, 0] - pos[j, 0] - shift[k, 0]
+            dy = pos[i, 1] - pos[j, 1] - shift[k, 1]
+            sij = sigma[k]
+            r2 = dx * dx + dy * dy
+            if r2 >= sij * sij:
+                continue
+            r = math.sqrt(r2)
+            w = _gap_fraction(pos[i, 1], pos[j, 1], ly) / area
+            if w == 0.0:
+                continue
+            fx, fy, _u = pair_spring(dx, dy, r, inv_sigma[k])
+            dvx = vel[i, 0] - vel[j, 0]
+            dvy = vel[i, 1] - vel[j, 1]
+            gx, gy = pair_damping(dx, dy, r, dvx, dvy, b_damp, law)
+            acc[0] -= w * fx * dx
+            acc[1] -= w * fx * dy
+            acc[2] -= w * fy * dx
+            acc[3] -= w * fy * dy
+            acc[4] -= w * gx * dx
+            acc[5] -= w * gx * dy
+            acc[6] -= w * gy * dx
+            acc[7] -= w * gy * dy
+        for c in range(8):
+            part[b, c] = acc[c]
+    n = pos.shape[0]
+    nch = (n + CHUNK - 1) // CHUNK
+    kpart = np.zeros((nch, 4))
+    for c in prange(nch):
+        k00 = 0.0
+        k01 = 0.0
+        k11 = 0.0
+        for i in range(c * CHUNK, min(n, (c + 1) * CHUNK)):
+            if roles[i] == INTERIOR:
+                k00 -= mass * vel[i, 0] * vel[i, 0] / area
+                k01 -= mass * vel[i, 0] * vel[i, 1] / area
+                k11 -= mass * vel[i, 1] * vel[i, 1] / area
+        kpart[c, 0] = k00
+        kpart[c, 1] = k01
+        kpart[c, 3] = k11
+    el = out.elastic
+    dis = out.dissipative
+    kin = out.kinetic
+    for a in range(2):
+        for c in range(2):
+            el[a, c] = 0.0
+            dis[a, c] = 0.0
+            kin[a, c] = 0.0
+    for b in range(nb):
+        el[0, 0] += part[b, 0]
+        el[0, 1] += part[b, 1]
+        el[1, 0] += part[b, 2]
+        el[1, 1] += part[b, 3]
+        dis[0, 0] += part[b, 4]
+        dis[0, 1] += part[b, 5]
+        dis[1, 0] += part[b, 6]
+        dis[1, 1] += part[b, 7]
+    for c in range(nch):
+        kin[0, 0] += kpart[c, 0]
+        kin[0, 1] += kpart[c, 1]
+        kin[1, 1] += kpart[c, 3]
+    kin[1, 0] = kin[0, 1]
+
+
+@njit(cache=True)
+def observe_blocked(state, pairs, params, v_wall, stress):
+    """``forces.observe`` with the threaded kernels."""
+    obs = compute_forces_blocked(state, pairs, params, v_wall)
+    pair_stress_blocked(state, pairs, params, stress)
+    return obs
+
+
+@njit(cache=True)
+def sample_blocked(state, pairs, params, v_wall, stress, bins, out):
+    """``sampling.sample`` with the threaded kernels (the per-bin statistics stay serial)."""
+    obs = compute_forces_blocked(state, pairs, params, v_wall)
+    pair_stress_blocked(state, pairs, params, stress)
+    bin_stats(state, bins, out)
+    return obs
+
+
+@njit(cache=True, inline="always")
+def _forces_at(state, pairs, params, t, interior_moved, zeroed):
+    """``integrate._forces_at`` with the threaded kernels; ``zeroed``: the interior forces are
+    zero already (the fused update pass did it), only the walls' are cleared here."""
+    xb, vb = drive(params, t)
+    place_walls(state, xb, vb)
+    rebuild = interior_moved
+    top = state.top
+    skin = params.skin
+    if top.shape[0] > 0 and _moved2(state.pos, pairs.ref, top[0]) > 0.25 * skin * skin:
+        rebuild = True
+    if rebuild:
+        pairs = build_pairs_blocked(state, params, True)
+    force = state.force
+    if zeroed:
+        for i in range(state.n_interior, force.shape[0]):
+            force[i, 0] = 0.0
+            force[i, 1] = 0.0
+    else:
+        _zero(force)
+    energy, ncont, diss, umax = _pair_phases(state, pairs, params)
+    obs = _observables(state, params, vb, energy, ncont, diss, umax)
+    return pairs, obs, rebuild
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _gear_range(state, ref, h, inv_dt, first, last, c):
+    """Chunk c of the interior: corrector (unless ``first``), predictor (unless ``last``), the
+    forces zeroed for the next evaluation (unless ``last``); returns the largest squared
+    displacement of its bubbles since the list was built [σ²]."""
+    f0 = state.pos.reshape(-1)
+    f1 = state.r1.reshape(-1)
+    f2 = state.r2.reshape(-1)
+    f3 = state.r3.reshape(-1)
+    f4 = state.r4.reshape(-1)
+    fv = state.vel.reshape(-1)
+    ff = state.force.reshape(-1)
+    i0 = c * CHUNK
+    i1 = min(state.n_interior, (c + 1) * CHUNK)
+    if last:
+        for k in range(2 * i0, 2 * i1):
+            corr = h * ff[k] - f2[k]
+            f0[k] += G5_C0 * corr
+            f1[k] += G5_C1 * corr
+            f2[k] += corr
+            f3[k] += G5_C3 * corr
+            f4[k] += G5_C4 * corr
+            fv[k] = f1[k] * inv_dt
+    elif first:
+        for k in range(2 * i0, 2 * i1):
+            _correct_predict(f0, f1, f2, f3, f4, fv, k, 0.0, inv_dt)
+            ff[k] = 0.0
+    else:
+        for k in range(2 * i0, 2 * i1):
+            _correct_predict(f0, f1, f2, f3, f4, fv, k, h * ff[k] - f2[k], inv_dt)
+            ff[k] = 0.0
+    m = 0.0
+    for i in range(i0, i1):
+        m = max(m, _moved2(state.pos, ref, i))
+    return m
+
+
+@njit(cache=True, parallel=True)
+def _gear_pass(state, pairs, h, inv_dt, first, last):
+    """`_gear_range` over every chunk of the interior in parallel; the largest squared
+    displacement since the list was built [σ²]."""
+    nch = (state.n_interior + CHUNK - 1) // CHUNK
+    part = np.zeros(nch)
+    ref = pairs.ref
+    for c in prange(nch):
+        part[c] = _gear_range(state, ref, h, inv_dt, first, last, c)
+    m = 0.0
+    for c in range(nch):
+        m = max(m, part[c])
+    return m
+
+
+@njit(cache=True)
+def advance_gear5_blocked(state, pairs, params, acc, step0, nsteps):
+    """``integrate.advance_gear5`` with the threaded kernels; the same arguments and results."""
+    dt = params.dt
+    skin = params.skin
+    half_skin2 = 0.25 * skin * skin
+    h = 0.5 * dt * dt / params.mass
+    inv_dt = 1.0 / dt
+    obs = _not_evaluated()
+    if nsteps == 0:
+        return pairs, acc, obs, 0
+    moved2 = _gear_pass(state, pairs, h, inv_dt, True, False)
+    for s in range(nsteps):
+        t = (step0 + s + 1) * dt
+        pairs, obs, rebuilt = _forces_at(state, pairs, params, t, moved2 > half_skin2, True)
+        if not obs.max_pair_energy <= BLOWUP_PAIR_ENERGY:  # also true for NaN
+            return pairs, acc, obs, s
+        acc = _account(acc, obs, dt, rebuilt)
+        moved2 = _gear_pass(state, pairs, h, inv_dt, False, s == nsteps - 1)
+    return pairs, acc, obs, nsteps
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _verlet_range(state, ref, hdt, dt, kick_end, kick_start, c):
+    """Chunk c of the interior: the closing half kick of a step (``kick_end``), then the
+    opening half kick and drift of the next with the forces zeroed (``kick_start``); returns the
+    largest squared displacement of its bubbles since the list was built [σ²]."""
+    pos = state.pos
+    vel = state.vel
+    force = state.force
+    i0 = c * CHUNK
+    i1 = min(state.n_interior, (c + 1) * CHUNK)
+    m = 0.0
+    for i in range(i0, i1):
+        for a in range(2):
+            if kick_end:
+                vel[i, a] += hdt * force[i, a]
+            if kick_start:
+                vel[i, a] += hdt * force[i, a]
+                pos[i, a] += dt * vel[i, a]
+                force[i, a] = 0.0
+        m = max(m, _moved2(pos, ref, i))
+    return m
+
+
+@njit(cache=True, parallel=True)
+def _verlet_pass(state, pairs, hdt, dt, kick_end, kick_start):
+    """`_verlet_range` over every chunk of the interior in parallel; the largest squared
+    displacement since the list was built [σ²]."""
+    nch = (state.n_interior + CHUNK - 1) // CHUNK
+    part = np.zeros(nch)
+    ref = pairs.ref
+    for c in prange(nch):
+        part[c] = _verlet_range(state, ref, hdt, dt, kick_end, kick_start, c)
+    m = 0.0
+    for c in range(nch):
+        m = max(m, part[c])
+    return m
+
+
+@njit(cache=True)
+def advance_verlet_blocked(state, pairs, params, acc, step0, nsteps):
+    """``integrate.advance_verlet`` with the threaded kernels; the same arguments and results."""
+    dt = params.dt
+    skin = params.skin
+    half_skin2 = 0.25 * skin * skin
+    hdt = 0.5 * dt / params.mass
+    obs = _not_evaluated()
+    if nsteps == 0:
+        return pairs, acc, obs, 0
+    moved2 = _verlet_pass(state, pairs, hdt, dt, False, True)
+    for s in range(nsteps):
+        t = (step0 + s + 1) * dt
+        pairs, obs, rebuilt = _forces_at(state, pairs, params, t, moved2 > half_skin2, True)
+        if not obs.max_pair_energy <= BLOWUP_PAIR_ENERGY:  # also true for NaN
+            return pairs, acc, obs, s
+        acc = _account(acc, obs, dt, rebuilt)
+        moved2 = _verlet_pass(state, pairs, hdt, dt, True, s < nsteps - 1)
+    return pairs, acc, obs, nsteps
+
+
+@njit(cache=True, fastmath=FASTMATH, parallel=True)
+def _fire_norms(force, vel):
+    """max |F_i|², F·v, |v|², |F|² over all bubbles (chunk partial sums in chunk order)."""
+    n = force.shape[0]
+    nch = (n + CHUNK - 1) // CHUNK
+    part = np.zeros((nch, 4))
+    for c in prange(nch):
+        fm = 0.0
+        pw = 0.0
+        vv = 0.0
+        ffs = 0.0
+        for i in range(c * CHUNK, min(n, (c + 1) * CHUNK)):
+            f2 = force[i, 0] ** 2 + force[i, 1] ** 2
+            fm = max(fm, f2)
+            pw += force[i, 0] * vel[i, 0] + force[i, 1] * vel[i, 1]
+            vv += vel[i, 0] ** 2 + vel[i, 1] ** 2
+            ffs += f2
+        part[c, 0] = fm
+        part[c, 1] = pw
+        part[c, 2] = vv
+        part[c, 3] = ffs
+    fm = 0.0
+    pw = 0.0
+    vv = 0.0
+    ffs = 0.0
+    for c in range(nch):
+        fm = max(fm, part[c, 0])
+        pw += part[c, 1]
+        vv += part[c, 2]
+        ffs += part[c, 3]
+    return fm, pw, vv, ffs
+
+
+@njit(cache=True)
+def fire_minimize_blocked(pos, diam, fire):
+    """``fire.fire_minimize`` with the threaded kernels; the same arguments and result."""
+    n = pos.shape[0]
+    empty = np.zeros(0, np.uint32)
+    no_history = np.zeros((0, 2))
+    movers = np.arange(n)
+    vel = np.zeros((n, 2))
+    force = np.zeros((n, 2))
+    state = State(
+        pos, vel, force, no_history, no_history, no_history, no_history,
+        pos, diam, np.ones(n, np.int8), n, empty, empty,
+    )  # fmt: skip
+    params = Params(fire.dt0, 1.0, 0.0, 0, fire.lx, 1.0, fire.hy, fire.skin, FIXED, 0.0, 0.0)
+    ftol = fire.ftol
+    dt_max = fire.dt_max
+    alpha0 = 0.1
+    alpha = alpha0
+    dt = fire.dt0
+    since_neg = 0
+    pairs = build_pairs_blocked(state, params, False)
+    obs = compute_forces_blocked(state, pairs, params, 0.0)
+    fmax = 0.0
+    step = 0
+    for step in range(fire.max_steps):
+        fm2, power, vv, ffs = _fire_norms(force, vel)
+        fmax = math.sqrt(fm2)
+        if fmax < ftol:
+            return FireResult(step, fmax, obs.energy)
+        if power > 0.0:
+            fnorm = math.sqrt(ffs)
+            scale = alpha * math.sqrt(vv) / fnorm if fnorm > 0.0 else 0.0
+            _fire_update(pos, vel, force, alpha, scale, False, dt, dt)
+            since_neg += 1
+            if since_neg > 5:
+                dt = min(dt * 1.1, dt_max)
+                alpha *= 0.99
+        else:
+            since_neg = 0
+            dt *= 0.5
+            alpha = alpha0
+            _fire_update(pos, vel, force, 0.0, 0.0, True, dt, dt)
+        if max_displacement2(state, pairs, movers) > 0.25 * fire.skin * fire.skin:
+            pairs = build_pairs_blocked(state, params, False)
+        obs = compute_forces_blocked(state, pairs, params, 0.0)
+    return FireResult(step + 1, fmax, obs.energy)
+
+
+@njit(cache=True, fastmath=FASTMATH, parallel=True)
+def _fire_update(pos, vel, force, alpha, scale, stop, dt_back, dt):
+    """One FIRE update of every bubble: the velocity mixing v ← (1 − α)v + scale F (or, at a
+    stop, half a step back with ``dt_back`` and v ← 0), then the semi-implicit Euler step."""
+    n = pos.shape[0]
+    for i in prange(n):
+        for a in range(2):
+            if stop:
+                pos[i, a] -= 0.5 * dt_back * vel[i, a]
+                vel[i, a] = 0.0
+            else:
+                vel[i, a] = (1.0 - alpha) * vel[i, a] + scale * force[i, a]
+        for a in range(2):
+            vel[i, a] += dt * force[i, a]
+            pos[i, a] += dt * vel[i, a]

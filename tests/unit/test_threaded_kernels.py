@@ -1,0 +1,225 @@
+"""The threaded kernels (`foamshear._kernels.blocked`) against the serial ones.
+
+The rule they follow: every pair of the list is in a block of bubbles whose forces no other
+block of its colour writes, and every sum has an order fixed by the blocks, so the results are
+the same bit for bit for any thread count and equal the serial kernels' to round-off.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+import pytest
+
+from foamshear._kernels.blocked import (
+    build_pairs_blocked,
+    compute_forces_blocked,
+    fire_minimize_blocked,
+    pair_stress_blocked,
+)
+from foamshear._kernels.fire import fire_minimize
+from foamshear._kernels.forces import compute_forces, pair_stress
+from foamshear._kernels.neighbors import build_pairs
+from foamshear._kernels.structs import FireParams, Stress
+from foamshear.engine import Engine
+from foamshear.engine.engine import THREADED_ABOVE, resolve_threads
+from foamshear.model import packing as packing_module
+from foamshear.model.packing import BOTTOM, INTERIOR, TOP
+from foamshear.model.params import ParameterError
+from foamshear.model.potentials import DAMPING_LAWS, damping_law_code
+from foamshear.model.protocols import Oscillatory, Steady
+from tests.helpers import kernel_params, kernel_state
+
+THREADS = int(numba.config.NUMBA_NUM_THREADS)
+many_threads = pytest.mark.skipif(THREADS < 2, reason="numba has a single thread here")
+
+
+def _config(n: int, seed: int, periodic_y: bool):
+    """Random dense disks with random velocities, walls unless periodic in y."""
+    rng = np.random.default_rng(seed)
+    lx, ly = 3.0 * n**0.5, 2.5 * n**0.5
+    diam = rng.choice([1.0, 2.0], n)
+    pos = np.column_stack([rng.uniform(0, lx, n), rng.uniform(-ly / 8, 9 * ly / 8, n)])
+    roles = np.full(n, INTERIOR, np.int8)
+    if not periodic_y:
+        roles[pos[:, 1] < 0] = BOTTOM
+        roles[pos[:, 1] > ly] = TOP
+    hy = 1.25 * ly if periodic_y else 0.0
+    return pos, rng.normal(size=(n, 2)), diam, roles, lx, ly, hy
+
+
+CASES = [(n, seed, py) for n in (200, 3000) for seed in (0, 1) for py in (False, True)]
+
+
+@pytest.mark.parametrize(("n", "seed", "periodic_y"), CASES)
+def test_blocks_colour_the_pairs(n, seed, periodic_y):
+    """The same pairs as the serial list; each joins its block and the next one only."""
+    pos, vel, diam, roles, lx, ly, hy = _config(n, seed, periodic_y)
+    state = kernel_state(pos, vel, diam, roles)
+    params = kernel_params(lx, ly, hy)
+    serial = build_pairs(state, params, not periodic_y)
+    blocked = build_pairs_blocked(state, params, not periodic_y)
+    assert set(zip(serial.i.tolist(), serial.j.tolist(), strict=True)) == set(
+        zip(blocked.i.tolist(), blocked.j.tolist(), strict=True)
+    )
+    nb = len(blocked.blocks) - 1
+    assert nb > 2
+    if periodic_y:
+        assert nb % 2 == 0
+    assert blocked.blocks[0] == 0 and blocked.blocks[-1] == len(blocked.i)
+    owner = np.repeat(np.arange(nb), np.diff(blocked.blocks))
+    bi = blocked.block_of[blocked.i.astype(np.int64)]
+    bj = blocked.block_of[blocked.j.astype(np.int64)]
+    for b_pair, b1, b2 in zip(owner, bi, bj, strict=True):
+        written = {b1, b2}
+        assert written <= {b_pair, (b_pair + 1) % nb}
+    # two blocks of one colour never write the same bubble's block
+    for colour in (0, 1):
+        seen: set[int] = set()
+        for b in range(colour, nb, 2):
+            touched = set(bi[owner == b]) | set(bj[owner == b])
+            assert not (touched & seen)
+            seen |= touched
+
+
+@pytest.mark.parametrize(("n", "seed", "periodic_y"), CASES)
+@pytest.mark.parametrize("law", list(DAMPING_LAWS))
+def test_forces_and_stress_equal_the_serial_kernels(n, seed, periodic_y, law):
+    pos, vel, diam, roles, lx, ly, hy = _config(n, seed, periodic_y)
+    params = kernel_params(lx, ly, hy, damping=2.0, law=int(damping_law_code(law)))
+    serial_state = kernel_state(pos, vel, diam, roles)
+    serial = build_pairs(serial_state, params, not periodic_y)
+    want = compute_forces(serial_state, serial, params, 0.3)
+    s_want = Stress(*np.zeros((3, 2, 2)))
+    pair_stress(serial_state, serial, params, s_want)
+    got_forces = []
+    for threads in sorted({1, min(2, THREADS)}):
+        numba.set_num_threads(threads)
+        state = kernel_state(pos, vel, diam, roles)
+        pairs = build_pairs_blocked(state, params, not periodic_y)
+        got = compute_forces_blocked(state, pairs, params, 0.3)
+        s_got = Stress(*np.zeros((3, 2, 2)))
+        pair_stress_blocked(state, pairs, params, s_got)
+        scale = np.abs(serial_state.force).max()
+        np.testing.assert_allclose(state.force, serial_state.force, rtol=0, atol=1e-12 * scale)
+        assert got.n_contacts == want.n_contacts
+        for name in ("energy", "dissipation_rate", "wall_force_top_x", "wall_force_bottom_x"):
+            a, b = getattr(got, name), getattr(want, name)
+            assert a == pytest.approx(b, rel=1e-12, abs=1e-12 * scale)
+        assert got.max_pair_energy == want.max_pair_energy  # a max is exact
+        for t_got, t_want in zip(s_got, s_want, strict=True):
+            np.testing.assert_allclose(t_got, t_want, rtol=1e-11, atol=1e-14)
+        got_forces.append(state.force.copy())
+    numba.set_num_threads(THREADS)
+    for f in got_forces[1:]:  # the thread count changes no bit
+        np.testing.assert_array_equal(f, got_forces[0])
+
+
+def _run(packing, protocol, integrator, threads, steps=1500):
+    dt = 0.01 if integrator == "gear" else 0.05
+    e = Engine(packing, protocol, dt, integrator=integrator, threads=threads, chunk=100)
+    e.run(steps)
+    return e
+
+
+@many_threads
+@pytest.mark.parametrize("integrator", ["gear", "verlet"])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_threaded_trajectory_equals_the_serial_one(packing_factory, integrator, seed):
+    """A short run: the threaded engine's positions, velocities and stress equal the serial
+    engine's to round-off, in the packing's order, and its rebuilds are the same."""
+    packing = packing_factory(n_total=320, seed=seed)
+    protocol = Oscillatory(amplitude=0.8, omega=0.05)
+    serial = _run(packing, protocol, integrator, threads=1)
+    threaded = _run(packing, protocol, integrator, threads=2)
+    assert threaded.threads == 2 and serial.threads == 1
+    np.testing.assert_allclose(threaded.positions, serial.positions, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(threaded.velocities, serial.velocities, rtol=0, atol=1e-9)
+    assert threaded.n_rebuilds == serial.n_rebuilds
+    m_t, m_s = threaded.measure(), serial.measure()
+    np.testing.assert_allclose(m_t.stress_elastic, m_s.stress_elastic, rtol=1e-8, atol=1e-12)
+    assert m_t.wall_work == pytest.approx(m_s.wall_work, rel=1e-8)
+    # the packing's order: the bottom wall where the packing put it, the interior moved a little
+    inner = packing.mask(INTERIOR)
+    bottom = packing.mask(BOTTOM)
+    start = np.asarray(packing.positions)
+    np.testing.assert_array_equal(threaded.positions[bottom], start[bottom])
+    moved = np.abs(threaded.positions[inner] - start[inner]).max()
+    assert 0 < moved < 1.0
+
+
+@many_threads
+@pytest.mark.parametrize("integrator", ["gear", "verlet"])
+def test_threaded_runs_are_bit_identical_for_any_thread_count(packing_factory, integrator):
+    packing = packing_factory(n_total=320, seed=1)
+    protocol = Steady(shear_rate=1e-3, ly=packing.ly)
+    first = _run(packing, protocol, integrator, threads=2)
+    again = _run(packing, protocol, integrator, threads=2)
+    np.testing.assert_array_equal(first.positions, again.positions)
+    # the threaded kernels on one thread (the engine chose them at construction; `run` then
+    # sets numba's thread count from this private field): the same bits
+    one = Engine(packing, protocol, 0.01 if integrator == "gear" else 0.05,
+                 integrator=integrator, threads=2, chunk=100)  # fmt: skip
+    one._threads = 1
+    try:
+        one.run(1500)
+    finally:
+        numba.set_num_threads(THREADS)
+    np.testing.assert_array_equal(one.positions, first.positions)
+    serial = _run(packing, protocol, integrator, threads=1)
+    assert not np.array_equal(serial.positions, first.positions)  # round-off apart
+    np.testing.assert_allclose(serial.positions, first.positions, rtol=0, atol=1e-9)
+
+
+def test_thread_count_is_validated_and_chosen_by_size():
+    assert resolve_threads(None, THREADED_ABOVE - 1) == 1
+    assert resolve_threads(None, THREADED_ABOVE) == 0  # threaded, numba's thread count
+    assert resolve_threads(1, 10) == 1
+    for bad in (0, -1, THREADS + 1, 1.5, True):
+        with pytest.raises(ParameterError, match="threads"):
+            resolve_threads(bad, 10)
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_threaded_fire_reaches_a_minimum_whatever_the_thread_count(seed):
+    rng = np.random.default_rng(seed)
+    n = 400
+    lx = hy = 20.0
+    diam = rng.choice([1.0, 2.0], n)
+    start = np.ascontiguousarray(np.column_stack([rng.uniform(0, lx, n), rng.uniform(0, hy, n)]))
+    fire = FireParams(lx=lx, hy=hy, skin=0.4, ftol=1e-10, max_steps=200_000, dt0=0.02,
+                      dt_max=0.5)  # fmt: skip
+    results = []
+    for threads in sorted({1, min(2, THREADS)}):
+        numba.set_num_threads(threads)
+        pos = start.copy()
+        res = fire_minimize_blocked(pos, diam, fire)
+        assert res.fmax < 1e-10 and res.energy > 0
+        results.append((pos, res))
+    numba.set_num_threads(THREADS)
+    for pos, res in results[1:]:
+        np.testing.assert_array_equal(pos, results[0][0])
+        assert res == results[0][1]
+    # a minimum for the serial kernels too: their FIRE stops at once
+    pos = results[0][0].copy()
+    again = fire_minimize(pos, diam, fire)
+    assert again.n_steps == 0 and again.fmax < 1e-10
+
+
+def test_large_packings_use_the_threaded_fire(monkeypatch):
+    """Above LARGE_PACKING: the threaded FIRE, a converged packing, the same for any thread
+    count (the threshold lowered so that the test is quick)."""
+    monkeypatch.setattr(packing_module, "LARGE_PACKING", 100)
+    made = []
+    for threads in sorted({1, min(2, THREADS)}):
+        numba.set_num_threads(threads)
+        made.append(packing_module.make_packing(n_total=320, seed=2))
+    numba.set_num_threads(THREADS)
+    p = made[0]
+    assert p.attrs["residual_force"] < 1e-10 and p.attrs["energy"] > 0
+    assert p.n_total == 320 and set(np.unique(p.roles)) == {BOTTOM, INTERIOR, TOP}
+    for q in made[1:]:
+        np.testing.assert_array_equal(q.positions, p.positions)
+    monkeypatch.setattr(packing_module, "LARGE_PACKING", 8192)
+    default = packing_module.make_packing(n_total=320, seed=2)
+    assert not np.array_equal(default.positions, p.positions)  # the other algorithm
