@@ -223,3 +223,52 @@ def test_large_packings_use_the_threaded_fire(monkeypatch):
     monkeypatch.setattr(packing_module, "LARGE_PACKING", 8192)
     default = packing_module.make_packing(n_total=320, seed=2)
     assert not np.array_equal(default.positions, p.positions)  # the other algorithm
+
+
+@many_threads
+def test_reorder_keeps_the_packing_order_and_restarts_bit_for_bit(packing_factory):
+    packing = packing_factory(n_total=320, seed=1)
+    protocol = Steady(shear_rate=2e-3, ly=packing.ly)
+
+    def engine():
+        return Engine(packing, protocol, 0.01, threads=2, chunk=100, rebuild_every=500)
+
+    plain, sorted_ = engine(), engine()
+    plain.run(3000)
+    sorted_.run(3000)
+    before = sorted_.positions
+    order = sorted_.memory_order
+    sorted_.reorder()
+    assert not np.array_equal(sorted_.memory_order, order)  # bubbles moved: a new order
+    np.testing.assert_array_equal(sorted_.positions, before)  # outputs: the packing's order
+    np.testing.assert_array_equal(sorted_.velocities, plain.velocities)
+    # memory order = interior in 2σ strips by x at the current positions
+    inner = sorted_.memory_order[: sorted_.state.n_interior]
+    strips = np.floor(before[inner, 1] / 2.0)
+    assert np.all(np.diff(strips) >= 0)
+    sorted_.run(1000)  # to a rebuild_every step: a snapshot there resumes bit for bit
+    plain.run(1000)
+    np.testing.assert_allclose(sorted_.positions, plain.positions, rtol=0, atol=1e-9)
+    snap = sorted_.snapshot()
+    resumed = engine()
+    resumed.restore(snap)
+    np.testing.assert_array_equal(resumed.memory_order, sorted_.memory_order)
+    sorted_.run(2000)
+    resumed.run(2000)
+    np.testing.assert_array_equal(resumed.positions, sorted_.positions)
+
+
+@many_threads
+def test_a_threaded_engine_sorts_itself_after_many_rebuilds(packing_factory, monkeypatch):
+    from foamshear.engine import engine as engine_module
+
+    monkeypatch.setattr(engine_module, "REORDER_REBUILDS", 3)
+    packing = packing_factory(n_total=320, seed=0)
+    e = Engine(packing, Steady(shear_rate=5e-3, ly=packing.ly), 0.01, threads=2, chunk=100)
+    start = e.memory_order
+    e.run(4000)
+    assert e.n_rebuilds >= 3
+    assert e._sorted_at > 0 and not np.array_equal(e.memory_order, start)
+    serial = Engine(packing, Steady(shear_rate=5e-3, ly=packing.ly), 0.01, threads=1, chunk=100)
+    serial.run(4000)
+    np.testing.assert_allclose(e.positions, serial.positions, rtol=0, atol=1e-8)

@@ -3,7 +3,8 @@
 A checkpoint is one ``.npz`` file (NumPy's zip of arrays) with
 
 * ``state_<name>``: the engine's `~foamshear.engine.engine.Engine.snapshot` (``state_pos``,
-  ``state_vel``, ``state_force``, ``state_r1`` .. ``state_r4``, ``state_acc``, ``state_step``);
+  ``state_vel``, ``state_force``, ``state_r1`` .. ``state_r4``, ``state_acc``, ``state_step``,
+  ``state_order``, ``state_sorted_at``);
 * the driver's arrays under names of its own (the oscillatory driver: ``buf_<name>`` for its
   sample buffers and ``cycle``, the cycles done);
 * ``params_hash``: the `params_hash` of the run's parameters and packing, so that a file is only

@@ -77,6 +77,7 @@ from foamshear.model.potentials import damping_law_code
 from foamshear.model.protocols import Oscillatory, Protocol
 
 __all__ = [
+    "REORDER_REBUILDS",
     "SKIN",
     "THREADED_ABOVE",
     "Action",
@@ -93,6 +94,10 @@ __all__ = [
 
 #: Verlet-list skin [σ].
 SKIN = 0.4
+
+#: A threaded engine re-sorts its memory order (`Engine.reorder`) at the first chunk boundary
+#: after this many Verlet-list rebuilds since the last sort.
+REORDER_REBUILDS = 50
 
 #: From this many bubbles on, an engine left to choose (``threads=None``) runs the threaded
 #: kernels (`foamshear._kernels.blocked`) on all of numba's threads; below, the serial ones,
@@ -302,13 +307,17 @@ def bin_members(packing: Packing, bins: Bins) -> NDArray[np.int32]:
     return bins.assign(np.asarray(packing.positions)[:, 1], packing.mask(INTERIOR))
 
 
-def _memory_order(positions: NDArray[np.float64], roles: NDArray[np.int8]) -> NDArray[np.int64]:
-    """Interior bubbles first, sorted in 2σ-high strips by x, then the top and bottom walls."""
+def memory_order_of(
+    positions: NDArray[np.float64], roles: NDArray[np.int8], lx: float
+) -> NDArray[np.int64]:
+    """Interior bubbles first, sorted in 2σ-high strips by x (wrapped into [0, L_x)), then the
+    top and bottom walls; indices into ``positions``."""
     strip = np.floor(positions[:, 1] / 2.0)
+    x = positions[:, 0] - lx * np.floor(positions[:, 0] / lx)
     parts = []
     for role in (INTERIOR, TOP, BOTTOM):
         idx = np.flatnonzero(roles == role)
-        parts.append(idx[np.lexsort((positions[idx, 0], strip[idx]))])
+        parts.append(idx[np.lexsort((x[idx], strip[idx]))])
     return np.concatenate(parts).astype(np.int64)
 
 
@@ -439,7 +448,8 @@ class Engine:
         p = packing
         # memory order: interior first (contiguous), sorted in strips so that neighbours are
         # close in memory; then the top and the bottom wall
-        self._order = _memory_order(np.asarray(p.positions), np.asarray(p.roles))
+        self._order = memory_order_of(np.asarray(p.positions), np.asarray(p.roles), p.lx)
+        self._sorted_at = 0  # list rebuilds done at the last sort of the memory order
         self._inverse = np.empty_like(self._order)
         self._inverse[self._order] = np.arange(len(self._order))
         roles = np.ascontiguousarray(np.asarray(p.roles)[self._order])
@@ -709,6 +719,8 @@ class Engine:
                 self.step = step = step + done
                 if done < n:
                     self._blown_up()
+                if self._blocked and self._acc.n_rebuilds - self._sorted_at >= REORDER_REBUILDS:
+                    self.reorder()
                 if every is not None and step % every == 0:
                     self.rebuild()
                 if step == upcoming:
@@ -773,6 +785,38 @@ class Engine:
     def rebuild(self) -> None:
         """Build a fresh Verlet list from the current positions."""
         self._pairs = self._build(self._state, self._params, True)
+
+    def reorder(self) -> None:
+        """Sort the memory order again by the current positions, and build a fresh list.
+
+        Interior first in 2σ strips by x (the order of a new engine), walls after, so that
+        neighbours stay close in memory however far the bubbles have moved.  Every output stays
+        in the packing's order.  A threaded engine calls this itself every `REORDER_REBUILDS`
+        list rebuilds; it changes the order of the force sums, so the trajectory moves by
+        round-off, and `snapshot` keeps the order so that a restored run continues bit for bit.
+        """
+        current = self.positions  # packing order
+        self._set_order(memory_order_of(current, np.asarray(self._packing.roles), self._params.lx))
+        self._sorted_at = self._acc.n_rebuilds
+        self.rebuild()
+
+    def _set_order(self, order: NDArray[np.int64]) -> None:
+        """Permute every per-bubble array from the current memory order to ``order``."""
+        if np.array_equal(order, self._order):
+            return
+        rows = self._inverse[order]  # current rows of the bubbles, in their new order
+        st = self._state
+        for a in (st.pos, st.vel, st.force, st.r1, st.r2, st.r3, st.r4, st.pos0, st.diam,
+                  self._scratch.force):  # fmt: skip
+            if a.shape[0] == rows.shape[0]:
+                a[...] = a[rows]
+        st.roles[...] = st.roles[rows]
+        st.top[...] = np.flatnonzero(st.roles == TOP).astype(np.uint32)
+        st.bottom[...] = np.flatnonzero(st.roles == BOTTOM).astype(np.uint32)
+        if self._bin_of.shape[0] == rows.shape[0]:
+            self._bin_of[...] = self._bin_of[rows]
+        self._order = np.asarray(order, dtype=np.int64).copy()
+        self._inverse[self._order] = np.arange(len(self._order))
 
     # -- measuring --------------------------------------------------------------------------------
     def measure(self, bins: Bins | None = None) -> Measurement:
@@ -893,18 +937,24 @@ class Engine:
         """The integration state, as arrays (copies), in the engine's memory order.
 
         Keys: `SNAPSHOT_ARRAYS` (the `State` arrays of that name), ``acc`` (the fields of
-        `Accumulators`, as float64) and ``step``.
+        `Accumulators`, as float64), ``step``, ``order`` (the memory order: packing index of each
+        row) and ``sorted_at`` (`reorder`'s counter).
         """
         out: dict[str, NDArray[Any]] = {
             k: getattr(self._state, k).copy() for k in self.SNAPSHOT_ARRAYS
         }
         out["acc"] = np.array(self._acc, dtype=np.float64)
         out["step"] = np.array(self.step)
+        out["order"] = self._order.copy()
+        out["sorted_at"] = np.array(self._sorted_at)
         return out
 
     def restore(self, snapshot: dict[str, NDArray[Any]]) -> None:
         """Set the state saved by `snapshot` (of an engine of the same packing and parameters);
         a fresh Verlet list is built."""
+        if "order" in snapshot:  # older checkpoints: the order of a new engine
+            self._set_order(np.asarray(snapshot["order"], dtype=np.int64))
+            self._sorted_at = int(snapshot["sorted_at"])
         for k in self.SNAPSHOT_ARRAYS:
             getattr(self._state, k)[...] = snapshot[k]
         w, d, pw, pd, nreb = (float(x) for x in snapshot["acc"])

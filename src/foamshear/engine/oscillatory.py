@@ -62,6 +62,7 @@ def simulate_oscillatory(
     trajectory_every: int = 1,
     progress: bool | ProgressCallback | None = None,
     log: str | os.PathLike[str] | None = None,
+    threads: int | None = None,
 ) -> Run:
     """Oscillatory planar shear, x_b(t) = A sin(ωt), of a packing between rough walls.
 
@@ -113,6 +114,11 @@ def simulate_oscillatory(
         flushed row by row.  A run resumed from ``checkpoint`` keeps the rows before the
         checkpoint's step and drops the later ones, so its table has every row once.
 
+    threads : int, optional
+        Kernel threads (`foamshear.engine.Engine`): 1 the serial kernels, ≥ 2 the threaded ones;
+        default: threaded from `foamshear.engine.THREADED_ABOVE` bubbles.  The results do not
+        depend on the number of threads of the threaded kernels.
+
     Returns
     -------
     Run
@@ -151,7 +157,7 @@ def simulate_oscillatory(
     bins = make_bins(packing.ly, p.bin_height)
     engine = Engine(
         packing, protocol, dt_used, damping=p.damping, damping_law=p.damping_law, mass=p.mass,
-        integrator=p.integrator, chunk=sps, rebuild_every=spp,
+        integrator=p.integrator, chunk=sps, rebuild_every=spp, threads=threads,
     )  # fmt: skip
 
     n_samples = p.cycles * p.n_phase

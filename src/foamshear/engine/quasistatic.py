@@ -60,6 +60,7 @@ from foamshear._kernels.quasistatic import affine_step, elastic_forces, fire_wal
 from foamshear._kernels.structs import FIXED, Params, State, Stress
 from foamshear._version import __version__
 from foamshear.engine.checkpoint import params_hash, read_arrays, write_arrays
+from foamshear.engine.engine import memory_order_of
 from foamshear.engine.logtable import LogTable
 from foamshear.engine.simulation import Run, SimulationError
 from foamshear.model.nonaffine import d2min
@@ -111,21 +112,13 @@ _PER_STEP = (
 _INTEGER = ("contacts", "fire_steps", "plastic", "t1", "n_rearranged")
 
 
-def _memory_order(positions: NDArray[np.float64], roles: NDArray[np.int8]) -> NDArray[np.int64]:
-    """Interior bubbles first, in 2σ-high strips sorted by x; then the top and bottom walls."""
-    strip = np.floor(positions[:, 1] / 2.0)
-    parts = []
-    for role in (INTERIOR, TOP, BOTTOM):
-        idx = np.flatnonzero(roles == role)
-        parts.append(idx[np.lexsort((positions[idx, 0], strip[idx]))])
-    return np.concatenate(parts).astype(np.int64)
-
-
 class _State:
     """Positions in memory order and the kernels' work arrays."""
 
     def __init__(self, packing: Packing) -> None:
-        self.order = _memory_order(np.asarray(packing.positions), np.asarray(packing.roles))
+        self.order = memory_order_of(
+            np.asarray(packing.positions), np.asarray(packing.roles), packing.lx
+        )
         self.inverse = np.empty_like(self.order)
         self.inverse[self.order] = np.arange(self.order.size)
         self.pos0 = np.ascontiguousarray(np.asarray(packing.positions, np.float64)[self.order])

@@ -45,6 +45,7 @@ def simulate_steady(
     mass: float = default(_P, "mass"),
     progress: bool | ProgressCallback | None = None,
     log: str | os.PathLike[str] | None = None,
+    threads: int | None = None,
 ) -> Run:
     """Steady planar shear, x_b(t) = L_y γ̇ t, for a flow curve.
 
@@ -88,6 +89,11 @@ def simulate_steady(
         contacts and the walls' work at t = 0 and at every sample, flushed row by row
         (rewritten from the start: a steady run keeps no checkpoint).
 
+    threads : int, optional
+        Kernel threads (`foamshear.engine.Engine`): 1 the serial kernels, ≥ 2 the threaded ones;
+        default: threaded from `foamshear.engine.THREADED_ABOVE` bubbles.  The results do not
+        depend on the number of threads of the threaded kernels.
+
     Returns
     -------
     Run
@@ -116,7 +122,7 @@ def simulate_steady(
     bins = make_bins(packing.ly, p.bin_height)
     engine = Engine(
         packing, protocol, dt_used, damping=p.damping, damping_law=p.damping_law, mass=p.mass,
-        integrator=p.integrator, chunk=sps,
+        integrator=p.integrator, chunk=sps, threads=threads,
     )  # fmt: skip
     samples = Samples(p.n_samples, bins.n_bins)
     times = np.zeros(p.n_samples)

@@ -225,13 +225,20 @@ class Executor:
             # the workers compile into this process's cache (`_kernels._cache.cache_base`)
             cache = os.environ.get("NUMBA_CACHE_DIR") or str(cache_base())
             os.environ.setdefault("NUMBA_CACHE_DIR", cache)
+            # the cores shared out: a large run's threaded kernels get cores / workers threads
+            kernel_threads = str(max(1, len(os.sched_getaffinity(0)) // self.planned_workers))
             with _children_ignore_sigint():
                 self._cluster = LocalCluster(
                     n_workers=self.planned_workers,
                     threads_per_worker=1,
                     processes=True,
                     dashboard_address=":0",  # any free port: no clash with other clusters
-                    env={"NUMBA_CACHE_DIR": cache, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"},
+                    env={
+                        "NUMBA_CACHE_DIR": cache,
+                        "NUMBA_NUM_THREADS": kernel_threads,
+                        "OMP_NUM_THREADS": "1",
+                        "MKL_NUM_THREADS": "1",
+                    },
                 )
             self._client = Client(self._cluster)
         return self._client
