@@ -70,4 +70,5 @@ nav:
       - Use your own packing: howto/own-packing.md
       - Run a sweep on a cluster (SLURM): howto/cluster.md
       - Analyse a bubble-raft video: howto/raft-video.md
+      - Run a large system on all cores: howto/large-systems.md
   - API reference: api/index.md   # filled in by docs/gen_api.py, one page per public module

@@ -256,7 +256,9 @@ def test_site_builds_strict_with_every_page(tmp_path: Path) -> None:
     assert len(images) >= 2
     for src in images:
         assert (site / src).is_file(), src
-    for page in ("tutorial", "reproduce", "howto/own-packing", "howto/cluster", "howto/raft-video"):
+    pages = ("tutorial", "reproduce", "howto/own-packing", "howto/cluster", "howto/raft-video",
+             "howto/large-systems")  # fmt: skip
+    for page in pages:
         assert (site / f"{page}.html").is_file(), page
 
     # Nothing is fetched from another host: no CDN script, stylesheet or font.

@@ -30,7 +30,7 @@ import numpy as np
 from numba import njit, prange
 
 from ._flags import FASTMATH
-from .forces import INTERIOR, _gap_fraction
+from .forces import INTERIOR, _gap_fraction, pair_forces
 from .integrate import (
     BLOWUP_PAIR_ENERGY,
     G5_C0,
@@ -136,56 +136,6 @@ def _zero(a):
         a[i, 1] = 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH)
-def _block_forces(state, pairs, params, k0, k1, out):
-    """Pair forces of the pairs k0 .. k1 − 1 added to ``state.force``; ``out`` gets their energy
-    [ε], contacts, dissipation rate [ε/τ] and largest pair energy [ε] (the loop of
-    ``forces.compute_forces``, compiled as a plain function: numba's parallel loops compile
-    their bodies less tightly)."""
-    pos = state.pos
-    vel = state.vel
-    force = state.force
-    pi = pairs.i
-    pj = pairs.j
-    shift = pairs.shift
-    sigma = pairs.sigma
-    inv_sigma = pairs.inv_sigma
-    b = params.damping
-    law = params.law
-    energy = 0.0
-    ncont = 0
-    diss = 0.0
-    umax = 0.0
-    for k in range(k0, k1):
-        i = pi[k]
-        j = pj[k]
-        dx = pos[i, 0] - pos[j, 0] - shift[k, 0]
-        dy = pos[i, 1] - pos[j, 1] - shift[k, 1]
-        sij = sigma[k]
-        r2 = dx * dx + dy * dy
-        if r2 >= sij * sij:
-            continue
-        r = math.sqrt(r2)
-        fx, fy, u = pair_spring(dx, dy, r, inv_sigma[k])
-        dvx = vel[i, 0] - vel[j, 0]
-        dvy = vel[i, 1] - vel[j, 1]
-        gx, gy = pair_damping(dx, dy, r, dvx, dvy, b, law)
-        energy += u
-        umax = max(umax, u)
-        ncont += 1
-        diss -= gx * dvx + gy * dvy
-        fx += gx
-        fy += gy
-        force[i, 0] += fx
-        force[i, 1] += fy
-        force[j, 0] -= fx
-        force[j, 1] -= fy
-    out[0] = energy
-    out[1] = ncont
-    out[2] = diss
-    out[3] = umax
-
-
 @njit(cache=True, parallel=True)
 def _pair_phases(state, pairs, params):
     """Add the pair forces to ``state.force`` (zeroed by the caller): even blocks, then odd.
@@ -198,7 +148,11 @@ def _pair_phases(state, pairs, params):
     for colour in range(2):
         for q in prange((nb - colour + 1) // 2):
             b = 2 * q + colour
-            _block_forces(state, pairs, params, blocks[b], blocks[b + 1], part[b])
+            e, c, d, u = pair_forces(state, pairs, params, blocks[b], blocks[b + 1])
+            part[b, 0] = e
+            part[b, 1] = c
+            part[b, 2] = d
+            part[b, 3] = u
     energy = 0.0
     ncont = 0.0
     diss = 0.0

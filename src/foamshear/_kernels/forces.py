@@ -17,6 +17,66 @@ INTERIOR = 1
 
 
 @njit(cache=True, fastmath=FASTMATH)
+def pair_forces(state, pairs, params, k0, k1):
+    """Add the forces of the pairs ``k0 .. k1 − 1`` of the list to ``state.force``.
+
+    The pair loop of `compute_forces` (and of each block of the threaded
+    ``blocked.compute_forces_blocked``): spring and pair damping of every overlapping pair,
+    +F on i and −F on j.
+
+    Returns
+    -------
+    energy : float
+        Elastic energy of these pairs [ε].
+    n_contacts : int
+        Overlapping pairs among them.
+    dissipation_rate : float
+        Power dissipated by their damping [ε/τ].
+    max_pair_energy : float
+        Largest pair energy [ε].
+    """
+    pos = state.pos
+    vel = state.vel
+    force = state.force
+    pi = pairs.i
+    pj = pairs.j
+    shift = pairs.shift
+    sigma = pairs.sigma
+    inv_sigma = pairs.inv_sigma
+    b = params.damping
+    law = params.law
+    energy = 0.0
+    ncont = 0
+    diss = 0.0
+    umax = 0.0
+    for k in range(k0, k1):
+        i = pi[k]
+        j = pj[k]
+        dx = pos[i, 0] - pos[j, 0] - shift[k, 0]
+        dy = pos[i, 1] - pos[j, 1] - shift[k, 1]
+        sij = sigma[k]
+        r2 = dx * dx + dy * dy
+        if r2 >= sij * sij:
+            continue
+        r = math.sqrt(r2)
+        fx, fy, u = pair_spring(dx, dy, r, inv_sigma[k])
+        dvx = vel[i, 0] - vel[j, 0]
+        dvy = vel[i, 1] - vel[j, 1]
+        gx, gy = pair_damping(dx, dy, r, dvx, dvy, b, law)
+        energy += u
+        umax = max(umax, u)
+        ncont += 1
+        diss -= gx * dvx + gy * dvy
+        fx += gx
+        fy += gy
+        force[i, 0] += fx
+        force[i, 1] += fy
+        force[j, 0] -= fx
+        force[j, 1] -= fy
+    return energy, ncont, diss, umax
+
+
+@njit(cache=True, fastmath=FASTMATH)
 def compute_forces(state, pairs, params, v_wall):
     """Total force on every bubble, and the scalar observables of the same evaluation.
 
@@ -46,11 +106,6 @@ def compute_forces(state, pairs, params, v_wall):
     roles = state.roles
     top = state.top
     bottom = state.bottom
-    pi = pairs.i
-    pj = pairs.j
-    shift = pairs.shift
-    sigma = pairs.sigma
-    inv_sigma = pairs.inv_sigma
     ly = params.ly
     b = params.damping
     law = params.law
@@ -58,34 +113,7 @@ def compute_forces(state, pairs, params, v_wall):
     for i in range(n):
         force[i, 0] = 0.0
         force[i, 1] = 0.0
-    energy = 0.0
-    ncont = 0
-    diss = 0.0
-    umax = 0.0
-    for k in range(pi.shape[0]):
-        i = pi[k]
-        j = pj[k]
-        dx = pos[i, 0] - pos[j, 0] - shift[k, 0]
-        dy = pos[i, 1] - pos[j, 1] - shift[k, 1]
-        sij = sigma[k]
-        r2 = dx * dx + dy * dy
-        if r2 >= sij * sij:
-            continue
-        r = math.sqrt(r2)
-        fx, fy, u = pair_spring(dx, dy, r, inv_sigma[k])
-        dvx = vel[i, 0] - vel[j, 0]
-        dvy = vel[i, 1] - vel[j, 1]
-        gx, gy = pair_damping(dx, dy, r, dvx, dvy, b, law)
-        energy += u
-        umax = max(umax, u)
-        ncont += 1
-        diss -= gx * dvx + gy * dvy
-        fx += gx
-        fy += gy
-        force[i, 0] += fx
-        force[i, 1] += fy
-        force[j, 0] -= fx
-        force[j, 1] -= fy
+    energy, ncont, diss, umax = pair_forces(state, pairs, params, 0, pairs.i.shape[0])
     if law == RESERVOIR:
         for i in range(n):
             if roles[i] == INTERIOR:
