@@ -535,6 +535,11 @@ class Engine:
         return self._chunk
 
     @property
+    def threaded(self) -> bool:
+        """Whether the threaded kernels run (`foamshear._kernels.blocked`), on any thread count."""
+        return self._blocked
+
+    @property
     def threads(self) -> int:
         """Kernel threads: 1 for the serial kernels, else the threaded kernels' thread count."""
         return self._threads or int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
