@@ -357,7 +357,7 @@ def _forces_at(state, pairs, params, t, interior_moved, zeroed):
     return pairs, obs, rebuild
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, inline="always")
 def _gear_range(state, ref, h, inv_dt, first, last, c):
     """Chunk c of the interior: corrector (unless ``first``), predictor (unless ``last``), the
     forces zeroed for the next evaluation (unless ``last``); returns the largest squared
@@ -431,7 +431,7 @@ def advance_gear5_blocked(state, pairs, params, acc, step0, nsteps):
     return pairs, acc, obs, nsteps
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, inline="always")
 def _verlet_range(state, ref, hdt, dt, kick_end, kick_start, c):
     """Chunk c of the interior: the closing half kick of a step (``kick_end``), then the
     opening half kick and drift of the next with the forces zeroed (``kick_start``); returns the

@@ -16,7 +16,7 @@ from .structs import Observables
 INTERIOR = 1
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, inline="always")
 def pair_forces(state, pairs, params, k0, k1):
     """Add the forces of the pairs ``k0 .. k1 − 1`` of the list to ``state.force``.
 
