@@ -1,4 +1,5 @@
-"""Numba kernels (``@njit(cache=True)`` only): the lowest layer, importing numba and numpy only.
+"""Numba kernels (``@njit(cache=True)``, the threaded ones ``parallel=True``): the lowest layer,
+importing numba and numpy only.
 
 Kernels take a few NamedTuples of contiguous arrays and plain scalars (``structs``: ``State``,
 ``PairList``, ``Params``, ...), never validate user input and never raise on it: the layers

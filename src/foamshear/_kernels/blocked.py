@@ -49,6 +49,18 @@ from .potentials import RESERVOIR, pair_damping, pair_spring
 from .sampling import bin_stats
 from .structs import FIXED, FireResult, Observables, PairList, Params, State
 
+__all__ = [
+    "CHUNK",
+    "advance_gear5_blocked",
+    "advance_verlet_blocked",
+    "build_pairs_blocked",
+    "compute_forces_blocked",
+    "fire_minimize_blocked",
+    "observe_blocked",
+    "pair_stress_blocked",
+    "sample_blocked",
+]
+
 #: Bubbles per chunk of the per-bubble loops (their partial sums are added in chunk order).
 CHUNK = 512
 
