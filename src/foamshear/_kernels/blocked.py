@@ -30,7 +30,7 @@ import numpy as np
 from numba import njit, prange
 
 from ._flags import FASTMATH
-from .forces import INTERIOR, _gap_fraction, pair_forces
+from .forces import INTERIOR, pair_forces, pair_stress_sums
 from .integrate import (
     BLOWUP_PAIR_ENERGY,
     G5_C0,
@@ -45,7 +45,7 @@ from .integrate import (
     place_walls,
 )
 from .neighbors import build_pairs, max_displacement2
-from .potentials import RESERVOIR, pair_damping, pair_spring
+from .potentials import RESERVOIR
 from .sampling import bin_stats
 from .structs import FIXED, FireResult, Observables, PairList, Params, State
 
@@ -246,48 +246,16 @@ def pair_stress_blocked(state, pairs, params, out):
     pos = state.pos
     vel = state.vel
     roles = state.roles
-    pi = pairs.i
-    pj = pairs.j
-    shift = pairs.shift
-    sigma = pairs.sigma
-    inv_sigma = pairs.inv_sigma
     blocks = pairs.blocks
     mass = params.mass
     ly = params.ly
-    b_damp = params.damping
-    law = params.law
     area = params.lx * ly
     nb = blocks.shape[0] - 1
     part = np.zeros((nb, 8))
     for b in prange(nb):
-        acc = np.zeros(8)
-        for k in range(blocks[b], blocks[b + 1]):
-            i = pi[k]
-            j = pj[k]
-            dx = pos[i, 0] - pos[j, 0] - shift[k, 0]
-            dy = pos[i, 1] - pos[j, 1] - shift[k, 1]
-            sij = sigma[k]
-            r2 = dx * dx + dy * dy
-            if r2 >= sij * sij:
-                continue
-            r = math.sqrt(r2)
-            w = _gap_fraction(pos[i, 1], pos[j, 1], ly) / area
-            if w == 0.0:
-                continue
-            fx, fy, _u = pair_spring(dx, dy, r, inv_sigma[k])
-            dvx = vel[i, 0] - vel[j, 0]
-            dvy = vel[i, 1] - vel[j, 1]
-            gx, gy = pair_damping(dx, dy, r, dvx, dvy, b_damp, law)
-            acc[0] -= w * fx * dx
-            acc[1] -= w * fx * dy
-            acc[2] -= w * fy * dx
-            acc[3] -= w * fy * dy
-            acc[4] -= w * gx * dx
-            acc[5] -= w * gx * dy
-            acc[6] -= w * gy * dx
-            acc[7] -= w * gy * dy
+        sums = pair_stress_sums(state, pairs, params, blocks[b], blocks[b + 1])
         for c in range(8):
-            part[b, c] = acc[c]
+            part[b, c] = sums[c]
     n = pos.shape[0]
     nch = (n + CHUNK - 1) // CHUNK
     kpart = np.zeros((nch, 4))

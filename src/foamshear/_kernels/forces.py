@@ -159,6 +159,54 @@ def _gap_fraction(yi, yj, ly):
     return inside / (hi - lo)
 
 
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def pair_stress_sums(state, pairs, params, k0, k1):
+    """The pair sums of `pair_stress` over the pairs ``k0 .. k1 − 1``.
+
+    Returns
+    -------
+    tuple of 8 floats
+        −(1/A) Σ w F_a r_b of the springs (xx, xy, yx, yy), then of the pair damping [ε/σ²].
+    """
+    pos = state.pos
+    vel = state.vel
+    pi = pairs.i
+    pj = pairs.j
+    shift = pairs.shift
+    sigma = pairs.sigma
+    inv_sigma = pairs.inv_sigma
+    ly = params.ly
+    b = params.damping
+    law = params.law
+    area = params.lx * ly
+    e00 = e01 = e10 = e11 = 0.0
+    d00 = d01 = d10 = d11 = 0.0
+    for k in range(k0, k1):
+        i = pi[k]
+        j = pj[k]
+        dx = pos[i, 0] - pos[j, 0] - shift[k, 0]
+        dy = pos[i, 1] - pos[j, 1] - shift[k, 1]
+        sij = sigma[k]
+        r2 = dx * dx + dy * dy
+        if r2 >= sij * sij:
+            continue
+        r = math.sqrt(r2)
+        w = _gap_fraction(pos[i, 1], pos[j, 1], ly) / area
+        if w == 0.0:
+            continue
+        fx, fy, _u = pair_spring(dx, dy, r, inv_sigma[k])
+        gx, gy = pair_damping(dx, dy, r, vel[i, 0] - vel[j, 0], vel[i, 1] - vel[j, 1], b, law)
+        e00 -= w * fx * dx
+        e01 -= w * fx * dy
+        e10 -= w * fy * dx
+        e11 -= w * fy * dy
+        d00 -= w * gx * dx
+        d01 -= w * gx * dy
+        d10 -= w * gy * dx
+        d11 -= w * gy * dy
+    return e00, e01, e10, e11, d00, d01, d10, d11
+
+
 @njit(cache=True, fastmath=FASTMATH)
 def pair_stress(state, pairs, params, out):
     """Virial stress tensor of the gap 0 ≤ y ≤ L_y, split into its parts.
@@ -184,15 +232,9 @@ def pair_stress(state, pairs, params, out):
     vel = state.vel
     roles = state.roles
     pi = pairs.i
-    pj = pairs.j
-    shift = pairs.shift
-    sigma = pairs.sigma
-    inv_sigma = pairs.inv_sigma
     mass = params.mass
     lx = params.lx
     ly = params.ly
-    b = params.damping
-    law = params.law
     el = out.elastic
     dis = out.dissipative
     kin = out.kinetic
@@ -202,29 +244,9 @@ def pair_stress(state, pairs, params, out):
             dis[a, c] = 0.0
             kin[a, c] = 0.0
     area = lx * ly
-    for k in range(pi.shape[0]):
-        i = pi[k]
-        j = pj[k]
-        dx = pos[i, 0] - pos[j, 0] - shift[k, 0]
-        dy = pos[i, 1] - pos[j, 1] - shift[k, 1]
-        sij = sigma[k]
-        r2 = dx * dx + dy * dy
-        if r2 >= sij * sij:
-            continue
-        r = math.sqrt(r2)
-        w = _gap_fraction(pos[i, 1], pos[j, 1], ly) / area
-        if w == 0.0:
-            continue
-        fx, fy, _u = pair_spring(dx, dy, r, inv_sigma[k])
-        gx, gy = pair_damping(dx, dy, r, vel[i, 0] - vel[j, 0], vel[i, 1] - vel[j, 1], b, law)
-        el[0, 0] -= w * fx * dx
-        el[0, 1] -= w * fx * dy
-        el[1, 0] -= w * fy * dx
-        el[1, 1] -= w * fy * dy
-        dis[0, 0] -= w * gx * dx
-        dis[0, 1] -= w * gx * dy
-        dis[1, 0] -= w * gy * dx
-        dis[1, 1] -= w * gy * dy
+    sums = pair_stress_sums(state, pairs, params, 0, pi.shape[0])
+    el[0, 0], el[0, 1], el[1, 0], el[1, 1] = sums[0], sums[1], sums[2], sums[3]
+    dis[0, 0], dis[0, 1], dis[1, 0], dis[1, 1] = sums[4], sums[5], sums[6], sums[7]
     for i in range(pos.shape[0]):
         if roles[i] == INTERIOR:
             for a in range(2):
