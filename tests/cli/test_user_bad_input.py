@@ -25,6 +25,8 @@ CASES = [
     (["run", "oscillatory", "--damping-law", "sticky"], "--damping-law", "sticky"),
     (["run", "steady", "--shear-rate", "0"], "--shear-rate", "0"),
     (["run", "steady", "--min-time", "-1"], "--min-time", "-1"),
+    (["run", "oscillatory", "--threads", "0"], "--threads", "0"),
+    (["run", "steady", "--threads", "999"], "--threads", "999"),
     (["demo", "--omega", "nan"], "--omega", "nan"),
     (["analyze", "run1", "--tolerance", "0"], "--tolerance", "0"),
     (["analyze", "run1", "--transient-time", "nan"], "--transient-time", "nan"),

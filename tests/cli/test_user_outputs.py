@@ -8,7 +8,10 @@ import json
 import re
 from pathlib import Path
 
+import numba
+import numpy as np
 import pytest
+import xarray as xr
 
 from tests.cli._cli import TINY_RUN, assert_bad_input, foamshear, tree
 
@@ -158,3 +161,20 @@ def test_every_run_writes_a_log_table_beside_run_nc(
     steps = [int(line.split("\t")[0]) for line in lines[1:]]
     assert steps[0] == 0 and steps == sorted(set(steps)) and len(steps) >= 5
     assert {"energy_elastic [epsilon]", "contacts [1]", "wall_work [epsilon]"} <= set(header)
+
+
+@pytest.mark.skipif(int(numba.config.NUMBA_NUM_THREADS) < 2, reason="one numba thread here")
+def test_threads_flag_runs_the_threaded_kernels_and_says_so(tmp_path: Path, packing_gsd: Path):
+    """``--threads 2`` on a small packing: the run records the threaded kernels, and its
+    positions equal a serial run's to round-off."""
+    runs = {}
+    for threads in ("1", "2"):
+        res = foamshear(
+            "run", "oscillatory", "--packing", packing_gsd, *TINY_RUN, "--threads", threads,
+            "-o", f"t{threads}", cwd=tmp_path,
+        )  # fmt: skip
+        assert res.returncode == 0, res
+        with xr.open_dataset(tmp_path / f"t{threads}" / "run.nc", engine="h5netcdf") as ds:
+            runs[threads] = ds.load()
+    assert runs["1"].attrs["kernels"] == "serial" and runs["2"].attrs["kernels"] == "threaded"
+    np.testing.assert_allclose(runs["2"].ux.values, runs["1"].ux.values, rtol=0, atol=1e-10)

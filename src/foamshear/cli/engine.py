@@ -114,6 +114,32 @@ Dt = Annotated[
     ),
 ]
 
+Threads = Annotated[
+    int | None,
+    typer.Option(
+        help=h(
+            "kernel threads: 1 the serial kernels, 2 or more the threaded ones (at most "
+            "NUMBA_NUM_THREADS; the same numbers for any count); default: threaded from 4096 "
+            "bubbles, serial below"
+        ),
+        show_default=False,
+    ),
+]
+
+
+def _threads(threads: int | None) -> int | None:
+    """``--threads`` checked before anything is written (`foamshear.engine.resolve_threads`)."""
+    from foamshear.engine.engine import resolve_threads
+    from foamshear.model.params import ParameterError
+
+    if threads is None:
+        return None
+    try:
+        resolve_threads(threads, 0)
+    except ParameterError as exc:
+        raise BadInput("--threads", exc.problem, exc.allowed) from None
+    return threads
+
 
 def _settle_model(
     model: Any,
@@ -338,6 +364,7 @@ def _oscillatory(
     identity: dict[str, Any],
     trajectory: bool,
     overwrite: bool,
+    threads: int | None = None,
 ) -> None:
     """Validate, claim the folder, then run (or resume, or skip) an oscillatory run."""
     from foamshear.engine.simulation import simulate_oscillatory
@@ -392,6 +419,7 @@ def _oscillatory(
                 trajectory=traj,
                 progress=update,
                 log=output / "log.tsv",
+                threads=threads,
                 **cfg.model_dump(),
             )
     except ValueError as exc:
@@ -446,6 +474,7 @@ def run_oscillatory(
         typer.Option(help=h("also write OUT/trajectory.gsd (OVITO, freud): a frame per sample")),
     ] = False,
     config: Annotated[Path | None, typer.Option("--config", "-c", help=h(OSC_HELP))] = None,
+    threads: Threads = None,
     overwrite: Overwrite = False,
     quiet: Quiet = False,
     log_file: LogFile = None,
@@ -456,10 +485,11 @@ def run_oscillatory(
     checkpoint; a finished run is reported and skipped.
     """
     s = session()
+    threads = _threads(threads)
     tables = read_config(config)
     cfg = _settle_model(OscillatoryConfig, OSCILLATORY_RULES, ctx, tables, "oscillatory", config)
     pk, identity, pcfg = _packing(s, ctx, packing, tables, config)
-    _oscillatory(s, output, pk, pcfg, cfg, identity, trajectory, overwrite)
+    _oscillatory(s, output, pk, pcfg, cfg, identity, trajectory, overwrite, threads)
 
 
 @command
@@ -516,6 +546,7 @@ def run_steady(
     integrator: Integrator = _OSC.integrator,
     dt: Dt = None,
     config: Annotated[Path | None, typer.Option("--config", "-c", help=h(STEADY_HELP))] = None,
+    threads: Threads = None,
     overwrite: Overwrite = False,
     quiet: Quiet = False,
     log_file: LogFile = None,
@@ -528,6 +559,7 @@ def run_steady(
     from foamshear.engine.simulation import simulate_steady
 
     s = session()
+    threads = _threads(threads)
     tables = read_config(config)
     cfg = _settle_model(SteadyConfig, STEADY_RULES, ctx, tables, "steady", config)
     pk, identity, pcfg = _packing(s, ctx, packing, tables, config)
@@ -567,7 +599,9 @@ def run_steady(
             done[:] = [k, n]
             update(k, n)
 
-        run = simulate_steady(pk, progress=progress, log=output / "log.tsv", **cfg.model_dump())
+        run = simulate_steady(
+            pk, progress=progress, log=output / "log.tsv", threads=threads, **cfg.model_dump()
+        )
     run.save(output)
     _write_summary(output, run)
     a = run.dataset.attrs
