@@ -18,6 +18,9 @@ CASES = [
     (["pack", "--n-total", "10"], "--n-total", "10"),
     (["pack", "--aspect", "inf"], "--aspect", "inf"),
     (["pack", "--seed", "-1"], "--seed", "-1"),
+    (["pack", "-q", "--phi", "0.3", "--n-total", "160"], "--phi", "unjammed"),
+    (["analyze"], "RUN_DIRS", "missing"),
+    (["sweep", "run"], "SPEC", "missing"),
     (["run", "oscillatory", "--omega", "nan"], "--omega", "nan"),
     (["run", "oscillatory", "--omega", "-1"], "--omega", "-1"),
     (["run", "oscillatory", "--amplitude", "inf"], "--amplitude", "inf"),
@@ -26,6 +29,8 @@ CASES = [
     (["run", "steady", "--shear-rate", "0"], "--shear-rate", "0"),
     (["run", "steady", "--min-time", "-1"], "--min-time", "-1"),
     (["run", "oscillatory", "--threads", "0"], "--threads", "0"),
+    (["run", "oscillatory", "-q", "--omega", "1e-12"], "--omega", "1e-12"),  # packing made first
+    (["run", "steady", "-q", "--shear-rate", "1e-30"], "--shear-rate", "1e-30"),
     (["run", "steady", "--threads", "999"], "--threads", "999"),
     (["demo", "--omega", "nan"], "--omega", "nan"),
     (["analyze", "run1", "--tolerance", "0"], "--tolerance", "0"),

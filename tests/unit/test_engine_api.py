@@ -233,3 +233,17 @@ def test_a_stop_from_a_signal_handler_ends_on_the_grid(engine_factory):
     assert 0 < done < 10_000_000 and done % 10 == 0 and eng.step == done
     eng.measure()  # a consistent state: it measures and runs on
     assert eng.run(10) == 10
+
+
+def test_a_run_too_long_to_answer_a_signal_is_refused(small_packing):
+    """Signals are handled between kernel calls: a run of more than MAX_RUN_STEPS steps is
+    refused with its length, before anything is written (the length scales as 1/ω and 1/γ̇)."""
+    from foamshear import simulate_oscillatory, simulate_steady
+    from foamshear.engine.timestep import MAX_RUN_STEPS
+    from foamshear.model.params import ParameterError
+
+    with pytest.raises(ParameterError, match=r"omega: 1e-12 .* needs [0-9.]+e\+1[5-7] steps"):
+        simulate_oscillatory(small_packing, omega=1e-12)
+    with pytest.raises(ParameterError, match="shear_rate: 1e-30"):
+        simulate_steady(small_packing, shear_rate=1e-30)
+    assert MAX_RUN_STEPS >= 10**10  # the paper's longest runs are ~10⁸ steps

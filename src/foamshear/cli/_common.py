@@ -805,7 +805,8 @@ def _param_name(p: Any) -> str:
     """How the user names a parameter: its longest flag, or an argument's metavar."""
     if _is_option(p):
         return str(max(p.opts, key=len))
-    return str(p.human_readable_name or p.name or "?").upper()
+    name = getattr(p, "human_readable_name", None) or getattr(p, "name", None) or "?"
+    return str(name).upper()
 
 
 def _usage_line(exc: click_exceptions.UsageError) -> str:

@@ -9,6 +9,7 @@ the same command again resumes from the checkpoint, or reports a finished run an
 from __future__ import annotations
 
 import json
+import math
 import os
 import time
 from pathlib import Path
@@ -179,18 +180,51 @@ def _packing(
     return None, {"packing": cfg.model_dump()}, cfg
 
 
+def _unjammed_is_bad_input(make: Any, cfg: PackingConfig) -> Any:
+    """``make(**cfg)``, a packing below jamming reported as bad input of ``--phi``."""
+    try:
+        return make(**cfg.model_dump())
+    except ValueError as exc:
+        if "unjammed" not in str(exc):
+            raise
+        raise BadInput(
+            "--phi", f"{cfg.phi:g} gives an unjammed packing (no force network)",
+            f"φ above jamming, about 0.84 for size ratio {cfg.size_ratio:g}",
+        ) from None  # fmt: skip
+
+
 def _make(s: Session, cfg: PackingConfig) -> Any:
     from foamshear.model.packing import make_packing
 
     values = ", ".join(f"{k}={v}" for k, v in cfg.model_dump().items())
     s.note(f"making a packing: {values}")
     t0 = time.perf_counter()
-    pk = make_packing(**cfg.model_dump())
+    pk = _unjammed_is_bad_input(make_packing, cfg)
     s.note(
         f"packing: N_t={pk.n_total} (interior {pk.n_interior}), L_y={pk.ly:.2f} [σ], residual "
         f"force {pk.attrs['residual_force']:.1e} ({time.perf_counter() - t0:.1f} s)"
     )
     return pk
+
+
+def _check_length(pk: Any, cfg: Any, protocol: str) -> None:
+    """Reject a run longer than `foamshear.engine.timestep.MAX_RUN_STEPS` before anything is
+    written (the rule the run itself applies)."""
+    from foamshear.engine.timestep import check_run_length, choose_dt, whole_steps
+    from foamshear.model.params import ParameterError
+
+    dt_max, _ = choose_dt(pk, protocol, cfg.integrator, cfg.damping, cfg.mass, cfg.dt)
+    try:
+        if protocol == "oscillatory":
+            sps, dt = whole_steps(2 * math.pi / cfg.omega, cfg.n_phase, dt_max)
+            steps = sps * cfg.n_phase * (cfg.cycles + cfg.transient_cycles)
+            check_run_length(steps, "omega", cfg.omega, dt)
+        else:
+            t_end = max(cfg.strain / cfg.shear_rate, cfg.min_time)
+            check_run_length(math.ceil(t_end / dt_max), "shear_rate", cfg.shear_rate, dt_max)
+    except ParameterError as exc:
+        flag = "--" + exc.parameter.replace("_", "-")
+        raise BadInput(flag, exc.problem, exc.allowed) from None
 
 
 def _check_dt(
@@ -302,7 +336,7 @@ def pack(
         return
     s.start()
     t0 = time.perf_counter()
-    p = make_packing(**cfg.model_dump())
+    p = _unjammed_is_bad_input(make_packing, cfg)
     p.save(output)
     a = p.attrs
     s.result(
@@ -371,6 +405,7 @@ def _oscillatory(
 
     if pk is not None:
         _check_dt(pk, cfg.dt, cfg.integrator, cfg.damping, cfg.mass, "oscillatory")
+        _check_length(pk, cfg, "oscillatory")
     params = {"protocol": "oscillatory", **cfg.model_dump(), "trajectory": trajectory, **identity}
     claim = _claim_run(output, params, overwrite)
     n_cycles = cfg.cycles + cfg.transient_cycles
@@ -386,6 +421,7 @@ def _oscillatory(
         assert pcfg is not None
         pk = _make(s, pcfg)
         _check_dt(pk, cfg.dt, cfg.integrator, cfg.damping, cfg.mass, "oscillatory")
+        _check_length(pk, cfg, "oscillatory")
     claim.write_record()
     s.start()
     start = _checkpoint_cycle(ckpt) if ckpt.is_file() else 0
@@ -565,6 +601,7 @@ def run_steady(
     pk, identity, pcfg = _packing(s, ctx, packing, tables, config)
     if pk is not None:
         _check_dt(pk, cfg.dt, cfg.integrator, cfg.damping, cfg.mass, "steady")
+        _check_length(pk, cfg, "steady")
     params = {"protocol": "steady", **cfg.model_dump(), **identity}
     claim = _claim_run(output, params, overwrite)
     if claim.state == "same" and _finished(output) is not None:
@@ -578,6 +615,7 @@ def run_steady(
         assert pcfg is not None
         pk = _make(s, pcfg)
         _check_dt(pk, cfg.dt, cfg.integrator, cfg.damping, cfg.mass, "steady")
+        _check_length(pk, cfg, "steady")
     claim.write_record()
     s.start()
     done = [0, 0]

@@ -30,7 +30,7 @@ from foamshear.engine.progress import ProgressCallback, as_progress
 from foamshear.engine.progress import finish as finish_progress
 from foamshear.engine.run import Run
 from foamshear.engine.samples import Samples, run_attrs
-from foamshear.engine.timestep import choose_dt, whole_steps
+from foamshear.engine.timestep import check_run_length, choose_dt, whole_steps
 from foamshear.engine.trajectory import GSDTrajectory
 from foamshear.model.observables import count_t1_events, make_bins
 from foamshear.model.packing import INTERIOR, Packing
@@ -154,6 +154,7 @@ def simulate_oscillatory(
     period = protocol.period
     sps, dt_used = whole_steps(period, p.n_phase, dt_max)  # steps per sample
     spp = sps * p.n_phase  # steps per period
+    check_run_length(spp * (p.transient_cycles + p.cycles), "omega", p.omega, dt_used)
     bins = make_bins(packing.ly, p.bin_height)
     engine = Engine(
         packing, protocol, dt_used, damping=p.damping, damping_law=p.damping_law, mass=p.mass,

@@ -20,7 +20,7 @@ from foamshear.engine.progress import ProgressCallback, as_progress
 from foamshear.engine.progress import finish as finish_progress
 from foamshear.engine.run import Run
 from foamshear.engine.samples import Samples, run_attrs
-from foamshear.engine.timestep import choose_dt
+from foamshear.engine.timestep import check_run_length, choose_dt
 from foamshear.model.observables import make_bins
 from foamshear.model.packing import Packing
 from foamshear.model.params import SteadyParams, default, validate
@@ -119,6 +119,7 @@ def simulate_steady(
     dt_used, limit = choose_dt(packing, "steady", p.integrator, p.damping, p.mass, p.dt)
     t_end = max(p.strain / p.shear_rate, p.min_time)
     sps = max(1, math.ceil(t_end / (p.n_samples * dt_used)))  # steps per sample
+    check_run_length(sps * p.n_samples, "shear_rate", p.shear_rate, dt_used)
     bins = make_bins(packing.ly, p.bin_height)
     engine = Engine(
         packing, protocol, dt_used, damping=p.damping, damping_law=p.damping_law, mass=p.mass,

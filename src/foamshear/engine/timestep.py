@@ -15,9 +15,17 @@ import numpy as np
 
 from foamshear.model.integrators import network_rates, stable_dt
 from foamshear.model.packing import Packing
-from foamshear.model.params import RunParams, default, validate
+from foamshear.model.params import ParameterError, RunParams, default, validate
 
-__all__ = ["DT_SAFETY", "choose_dt", "default_dt", "stability_limit", "whole_steps"]
+__all__ = [
+    "DT_SAFETY",
+    "MAX_RUN_STEPS",
+    "check_run_length",
+    "choose_dt",
+    "default_dt",
+    "stability_limit",
+    "whole_steps",
+]
 
 #: Default step as a fraction of the stability limit of the packing's contact network, per
 #: protocol.  The contact network stiffens during a run (its λ_max(M⁻¹B) grows over the value on
@@ -141,3 +149,26 @@ def whole_steps(duration: float, parts: int, dt_max: float) -> tuple[int, float]
     """
     steps = max(1, math.ceil(duration / (parts * dt_max)))
     return steps, duration / (steps * parts)
+
+
+#: The most steps a run may take: about three weeks at 5·10⁴ steps/s.  A run is stopped by a
+#: signal only between kernel calls, one sample interval apart, so an absurd length (ω → 0, an
+#: enormous b* and with it a tiny step) would not even answer Ctrl-C; it is refused instead.
+MAX_RUN_STEPS = 10**11
+
+
+def check_run_length(steps: int, parameter: str, value: float, dt: float) -> None:
+    """Refuse a run of more than `MAX_RUN_STEPS` steps, naming the parameter that set its length.
+
+    Raises
+    ------
+    ParameterError
+        ``parameter: <value> with a step of <dt> needs <steps> steps; allowed: at most ...``.
+    """
+    if steps > MAX_RUN_STEPS:
+        raise ParameterError(
+            parameter,
+            f"{value:g} with a step of {dt:.3g} τ needs {float(steps):.2e} steps",
+            f"a run of at most {float(MAX_RUN_STEPS):.0e} steps (a larger drive, fewer cycles or "
+            "a smaller damping)",
+        )
