@@ -272,3 +272,24 @@ def test_an_unreadable_checkpoint_left_by_a_killed_run_is_discarded(tmp_path) ->
     result = run_sweep(spec, store, executor="local")
     assert [r["status"] for r in result.results] == ["complete"]
     assert not (store.root / "checkpoints" / f"{point.key}.npz").exists()
+
+
+def test_a_task_broken_by_the_shutdown_leaves_its_point_missing_not_failed(tmp_path) -> None:
+    """An in-process task that fails while its executor shuts down (Ctrl-C closed the client
+    under it) writes no error.json: the point is missing and the next run computes it."""
+    from foamshear.workflow.tasks import STOPPING, run_task
+
+    tiny = {"cycles": 1, "transient_cycles": 0, "n_phase": 16}
+    grid = [{"omega": 0.3, "dt": 5.0}]  # dt far above the limit: the task fails
+    spec = SweepSpec.from_dict({"n_total": 80, "phi": 0.86, "oscillatory": tiny, "grid": grid})
+    (point,) = [p for p in expand(spec) if p.protocol != "packing"]
+    store = Store(tmp_path / "s")
+    STOPPING.set()
+    try:
+        r = run_task(str(store.root), point.params())
+    finally:
+        STOPPING.clear()
+    assert r == {"key": point.key, "status": "interrupted"}
+    assert store.status(point.key) == "missing" and store.error(point.key) is None
+    r = run_task(str(store.root), point.params())  # the same failure, not shutting down
+    assert r["status"] == "failed" and store.status(point.key) == "failed"

@@ -37,7 +37,14 @@ from typing import TYPE_CHECKING, Any, Literal
 
 from foamshear._kernels._cache import cache_base
 from foamshear.workflow.store import Store
-from foamshear.workflow.tasks import StatePoint, error_info, estimate_cost, now, run_task
+from foamshear.workflow.tasks import (
+    STOPPING,
+    StatePoint,
+    error_info,
+    estimate_cost,
+    now,
+    run_task,
+)
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -189,6 +196,7 @@ class Executor:
         self._client = self._cluster = None
         if client is None and cluster is None:
             return
+        STOPPING.set()  # in-process tasks broken by the shutdown leave their points missing
         logger = logging.getLogger("distributed")
         level = logger.level
         logger.setLevel(logging.CRITICAL)
@@ -268,6 +276,7 @@ class Executor:
         RunResult
         """
         t0 = time.perf_counter()
+        STOPPING.clear()
         if not isinstance(store, Store):
             store = Store(store)
         points = list(points)

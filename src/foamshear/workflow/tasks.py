@@ -33,6 +33,7 @@ import math
 import os
 import platform
 import socket
+import threading
 import time
 import traceback
 from collections.abc import Callable, Sequence
@@ -51,6 +52,7 @@ from foamshear.workflow.store import Kind, Store, packing_key, state_key, write_
 __all__ = [
     "KINDS",
     "PACKING_KEYS",
+    "STOPPING",
     "LinearResponseConfig",
     "Output",
     "SpecError",
@@ -65,6 +67,12 @@ __all__ = [
     "run_task",
     "validate_model",
 ]
+
+#: Set by an executor that is shutting down (`foamshear.workflow.executor.Executor.close`, after
+#: an interrupt): a task of this process that fails while it is set was broken by the shutdown
+#: (its client or its file handles closed under it), so it leaves its point missing, to be run
+#: again, and writes no ``error.json``.
+STOPPING = threading.Event()
 
 #: Keywords of `foamshear.make_packing` (the packing part of every state point).
 PACKING_KEYS: tuple[str, ...] = tuple(PackingConfig.model_fields)
@@ -370,9 +378,9 @@ def run_task(
     Returns
     -------
     dict
-        ``key``, ``status`` ("complete", "skipped" or "failed"), ``error`` (one line) for a
-        failure; ``task_time_s``, ``cpu_time_s`` and the kind's summary (``wall_time_s``,
-        ``steps``) for a completed task.
+        ``key``, ``status`` ("complete", "skipped", "failed", or "interrupted" when the task
+        failed while `STOPPING` was set), ``error`` (one line) for a failure; ``task_time_s``,
+        ``cpu_time_s`` and the kind's summary (``wall_time_s``, ``steps``) for a completed task.
     """
     point = StatePoint.from_params(params)
     kind = point.kind
@@ -404,6 +412,8 @@ def run_task(
             for path in out.remove_after:  # before the rename: a complete record leaves none
                 path.unlink(missing_ok=True)
     except Exception as exc:
+        if STOPPING.is_set():  # broken by the shutdown: the point stays missing
+            return {"key": key, "status": "interrupted"}
         info = error_info(exc, started)
         store.write_error(key, record, info, kind=kind.folder)
         return {"key": key, "status": "failed", "error": info["error"]}
