@@ -17,9 +17,11 @@ fragment; `study_summary_html` builds that fragment from `StudyResults`.
 `local_log_slope`        d ln|Δ|/d ln ω, NaN where a zero of Δ lies in the stencil
 `phase_metrics`          the above, ω_p and n by the paper's construction, and variants
 `study_summary_html`     self-contained HTML fragment (table + embedded PNG figures)
+`finite_size_tables`     ω_p, ω_d, ω₀, n, G₀ against the gap L_y: per size, power laws, settling
 =======================  ==========================================================================
 """
 
+from foamshear.paper.study.finite_size import finite_size_tables
 from foamshear.paper.study.html import study_summary_html
 from foamshear.paper.study.phase import (
     PhaseMetrics,
@@ -50,6 +52,7 @@ __all__ = [
     "analyse_study",
     "branch_jumps",
     "expand_linear",
+    "finite_size_tables",
     "load_study",
     "local_log_slope",
     "phase_metrics",

@@ -11,6 +11,9 @@ Layout of ``OUT/`` (besides the store ``OUT/store/``)::
     tables/flow_curves.csv     one row per (flow curve, stress form): γ̇_c, plateau, HB
     tables/flow_sensitivity.csv  γ̇_c against the number of power-law points
     tables/summary.csv         n, ω_p, ω_0, ω_d, γ̇_c per configuration beside the paper
+    tables/finite_size.csv     ω_p, ω_d, ω_0, n, G₀ (and ω L_y) per gap L_y: mean, std, count
+    tables/finite_size_seeds.csv  the same per seed
+    tables/finite_size_fits.csv   their power laws in L_y and the gap from which each settles
     curves.json                the arrays behind the figures
     timings.json               wall and task times of every stage
     spec.json                  the validated study (preset applied)
@@ -41,6 +44,9 @@ _TABLES = (
     "flow_curves",
     "flow_sensitivity",
     "summary",
+    "finite_size",
+    "finite_size_seeds",
+    "finite_size_fits",
 )
 
 
@@ -53,7 +59,8 @@ class StudyResults:
     spec : StudySpec
     tables : dict of str → pandas.DataFrame
         ``packings``, ``linear_scans``, ``linear_ensemble``, ``td_runs``, ``td_curves``,
-        ``flow_points``, ``flow_curves``, ``flow_sensitivity``, ``summary`` (possibly empty).
+        ``flow_points``, ``flow_curves``, ``flow_sensitivity``, ``summary``, ``finite_size``,
+        ``finite_size_seeds``, ``finite_size_fits`` (possibly empty).
     curves : dict
         ``linear`` (label → ensemble Δ(ω) arrays), ``td`` (label → time-domain Δ(ω) and the
         linear response at the same ω), ``flow`` (label → Σ(γ̇) per stress form).

@@ -18,6 +18,7 @@ from typing import Any
 import pandas as pd
 
 import foamshear.paper.study.analysis as analysis
+from foamshear.paper.study.finite_size import finite_size_tables
 from foamshear.paper.study.results import StudyResults
 from foamshear.paper.study.spec import StudySpec, expand_linear, load_study
 from foamshear.workflow.store import Store, packing_key
@@ -110,6 +111,7 @@ def analyse_study(spec: StudySpec, store: Store, with_linear: bool = True) -> St
             "flow_curves": fl_curves,
             "flow_sensitivity": fl_sens,
             "summary": summary,
+            **finite_size_tables(lin, td_curves, cfg.taus),
         },
         curves={"linear": lin_curves, "td": td_data, "flow": fl_data},
     )
