@@ -18,6 +18,7 @@ from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 
 from foamshear.paper.reference import PAPER_CONFIG, SIMULATION
+from foamshear.paper.study.finite_size import has_sizes
 from foamshear.paper.study.results import StudyResults
 from foamshear.plotting.analysis import MARKERS, axes_or_new, figure_style, new_figure
 
@@ -26,6 +27,7 @@ __all__ = [
     "make_study_figures",
     "plot_crossovers",
     "plot_damping_scaling",
+    "plot_finite_size",
     "plot_flow_curves",
     "plot_gap_scaling",
     "plot_signed_delta",
@@ -552,6 +554,118 @@ def plot_damping_scaling(
     return ax
 
 
+_FS_PANELS = (
+    ("omega_p", True, r"$\omega_p L_y$ ($\sigma/\tau$)"),
+    ("omega_d", True, r"$\omega_d L_y$ ($\sigma/\tau$, $\tau_d$ = {tau})"),
+    ("omega_0", True, r"$\omega_0 L_y$ ($\sigma/\tau$, $\Delta$: $-\to+$)"),
+    ("n", False, r"$n$"),
+    ("G0", False, r"$G_0 = G'(\omega_{{min}})$ ($\epsilon/\sigma^2$)"),
+)
+
+
+def plot_finite_size(results: StudyResults, axes: Sequence[Axes] | None = None) -> list[Axes]:
+    """The finite-size panels: ω₀, ω_p, ω_d against L_y, then ω_p L_y, ω_d L_y, ω₀ L_y, n and
+    G₀ against L_y (log axes).
+
+    Per panel: the seeds of the linear response (small grey points), their mean ± std (black),
+    the time-domain curves at the largest amplitude (red open diamonds, one per seed), the
+    1/L_y law at the value the quantity settles to (`foamshear.paper.study.finite_size`:
+    horizontal line, band ± its seed spread, from the settled gap on), the power-law fit over
+    every size (dashed) and the paper's value at the paper's gap (grey star).  Six Axes are
+    used (new ones if ``axes`` is None).
+    """
+    if axes is None:
+        _, arr = new_figure(2, 3, width=9.6, height=5.6)
+        axes = list(arr.flat)
+    axes = list(axes)
+    tab = results.table("finite_size")
+    seeds = results.table("finite_size_seeds")
+    fits = results.table("finite_size_fits")
+    if tab.empty:
+        for a in axes:
+            a.set_axis_off()
+        return axes
+    taus = results.spec.analysis.taus
+    tau = f"{max(taus):g}" if taus else "0.1"
+    lin = tab[tab["source"] == "linear response"].sort_values("Ly")
+    td = tab[tab["source"] != "linear response"].sort_values("Ly")
+    lin_s = seeds[seeds["source"] == "linear response"]
+    td_s = seeds[seeds["source"] != "linear response"]
+    paper_ly = lin.loc[lin["n_total"] == PAPER_CONFIG["n_total"], "Ly"]
+    ax0 = axes[0]
+    for i, (q, name) in enumerate(
+        (("omega_0", r"$\omega_0$"), ("omega_p", r"$\omega_p$"), ("omega_d", r"$\omega_d$"))
+    ):
+        x = lin["Ly"].to_numpy(float)
+        y, e = lin[f"{q}_mean"].to_numpy(float), lin[f"{q}_std"].to_numpy(float)
+        ax0.errorbar(
+            x, y, yerr=np.where(np.isfinite(e), e, 0), fmt=MARKERS[i] + "-", color=f"C{i}",
+            capsize=2, ms=3.5, lw=0.9, label=name,
+        )  # fmt: skip
+        if not td.empty:
+            ax0.plot(td_s["Ly"], td_s[q], MARKERS[i], mfc="none", color=f"C{i}", ms=5, mew=0.8)
+        f = fits[(fits["source"] == "linear response") & (fits["quantity"] == q)]
+        if not f.empty and np.isfinite(float(f["settled_value"].iloc[0])) and x.size:
+            xx = np.array([x.min() * 0.9, x.max() * 1.1])
+            ax0.plot(xx, float(f["settled_value"].iloc[0]) / xx, ":", color=f"C{i}", lw=0.8)
+    ax0.plot([], [], "k:", lw=0.8, label=r"$\propto 1/L_y$")
+    if not td.empty:
+        ax0.plot([], [], "D", mfc="none", color="0.3", label=_td_label(td))
+    ax0.set_xscale("log")
+    _log_if_positive(ax0, "y")
+    ax0.set_xlabel(r"gap $L_y$ ($\sigma$)")
+    ax0.set_ylabel(r"frequency ($\tau^{-1}$)")
+    _legend(ax0, fontsize=6)
+    for ax, (q, scaled, ylabel) in zip(axes[1:], _FS_PANELS, strict=False):
+        col = f"{q}_Ly" if scaled else q
+        if col in lin_s:
+            ax.plot(lin_s["Ly"], lin_s[col], ".", color="0.55", ms=3.5, label="seeds (linear)")
+        if f"{col}_mean" in lin:
+            y, e = lin[f"{col}_mean"].to_numpy(float), lin[f"{col}_std"].to_numpy(float)
+            ax.errorbar(
+                lin["Ly"], y, yerr=np.where(np.isfinite(e), e, 0), fmt="s", color="k", ms=3.5,
+                capsize=2, lw=0.9, label="mean ± std",
+            )  # fmt: skip
+        if not td_s.empty and col in td_s:
+            ax.plot(
+                td_s["Ly"], td_s[col], "D", mfc="none", color="C3", ms=5, mew=0.9,
+                label=_td_label(td),
+            )  # fmt: skip
+        f = fits[(fits["source"] == "linear response") & (fits["quantity"] == q)]
+        x = lin["Ly"].to_numpy(float)
+        if not f.empty and x.size:
+            r = f.iloc[0]
+            xx = np.geomspace(x.min() * 0.9, x.max() * 1.1, 50)
+            p, c = float(r["exponent"]), float(r["prefactor"])
+            if np.isfinite(p) and np.isfinite(c):
+                yy = c * xx ** (p + 1.0) if scaled else c * xx**p
+                pe = float(r["exponent_err"])
+                label = rf"fit $\propto L_y^{{{p:.2f} \pm {pe:.2f}}}$"
+                ax.plot(xx, yy, "--", color="C0", lw=0.9, label=label)
+            v, sp, l0 = (float(r[k]) for k in ("settled_value", "settled_spread", "settled_ly"))
+            if np.isfinite(v):
+                law = r"$1/L_y$" if scaled else "constant"
+                ax.axhline(v, color="C2", lw=0.9, label=f"{law} from $L_y$ = {l0:.0f}σ")
+                if np.isfinite(sp):
+                    ax.fill_between([l0, x.max() * 1.1], v - sp, v + sp, color="C2", alpha=0.15)
+        ref = SIMULATION.get(q)
+        if ref is not None and ref.value is not None and not paper_ly.empty:
+            ly0 = float(paper_ly.iloc[0])
+            ax.plot(ly0, ref.value * (ly0 if scaled else 1.0), "*", color="0.4", ms=8,
+                    label="paper", zorder=5)  # fmt: skip
+        ax.set_xscale("log")
+        _log_if_positive(ax, "y")
+        ax.set_xlabel(r"gap $L_y$ ($\sigma$)")
+        ax.set_ylabel(ylabel.format(tau=tau))
+        _legend(ax, fontsize=5.5)
+    return axes
+
+
+def _td_label(td: Any) -> str:
+    src = str(td["source"].iloc[0]).replace("time domain ", "")
+    return f"time domain, {src}σ"
+
+
 def _save(fig: Figure, path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     with figure_style():
@@ -567,7 +681,8 @@ def make_study_figures(results: StudyResults, out: str | Path) -> list[Path]:
     (local slope per law against φ, and against N_t), ``slope_seeds.png`` (local slope of each
     seed and of the time-domain runs, per law), ``flow_curves.png`` (one panel per law),
     ``scaling.png`` (ω₀, ω_p, ω_d against the gap L_y and against b*, contact law),
-    ``crossovers.png`` (n, ω_p, ω₀, ω_d against φ and against N_t, per law).
+    ``crossovers.png`` (n, ω_p, ω₀, ω_d against φ and against N_t, per law),
+    ``finite_size.png`` (`plot_finite_size`, where the study has the finite-size family).
     """
     out = Path(out)
     lin = results.curves.get("linear", {})
@@ -657,4 +772,9 @@ def make_study_figures(results: StudyResults, out: str | Path) -> list[Path]:
         plot_crossovers(results, "n_total", q, axes[1, j])
     _legend(axes[0, 0], fontsize=6)
     paths.append(_save(fig, out / "crossovers.png"))
+
+    if has_sizes(results.table("finite_size")):
+        fig, axes = new_figure(2, 3, width=9.6, height=5.6)
+        plot_finite_size(results, list(axes.flat))
+        paths.append(_save(fig, out / "finite_size.png"))
     return paths

@@ -10,9 +10,17 @@ from typing import Any
 
 import pandas as pd
 
+from foamshear.paper.study.finite_size import FINITE_SIZE_QUANTITIES, LARGE_GAP, has_sizes
 from foamshear.paper.study.results import StudyResults
 
-__all__ = ["SUMMARY_COLUMNS", "format_summary", "study_summary_html", "summary_markdown"]
+__all__ = [
+    "SUMMARY_COLUMNS",
+    "format_finite_size",
+    "format_finite_size_fits",
+    "format_summary",
+    "study_summary_html",
+    "summary_markdown",
+]
 
 #: Columns of the summary table shown in the fragment and in docs/study.md: (column, heading).
 SUMMARY_COLUMNS = (
@@ -108,6 +116,67 @@ def _verdict(v: Any) -> str | None:
     return str(v)
 
 
+def _fs_cell(r: pd.Series, col: str, name: str) -> str:
+    """Mean ± std over seeds with " [k/N]" where some seeds are undetermined, or the reason
+    ("0/3: not bracketed ...") where none is determined."""
+    n = r.get("n_seeds")
+    k = r.get(f"{name}_count")
+    if k is not None and not pd.isna(k) and int(k) == 0:
+        why = str(r.get(f"{name}_status", "") or "undetermined")
+        return why if why != "nan" else "undetermined"
+    return _pm(r.get(f"{col}_mean"), r.get(f"{col}_std")) + _of(k, n)
+
+
+def format_finite_size(table: pd.DataFrame) -> pd.DataFrame:
+    """The finite-size table (`foamshear.paper.study.finite_size.finite_size_table`) as text
+    cells: per source and size, each quantity (and ω L_y for a frequency) as mean ± std."""
+    rows = []
+    for _, r in table.sort_values(["source", "Ly"]).iterrows():
+        cells = {
+            "source": _fmt(r.get("source")),
+            "N_t": _fmt(r.get("n_total")),
+            "L_y (σ)": _fmt(r.get("Ly")),
+            "seeds": _fmt(r.get("n_seeds")),
+        }
+        for q in FINITE_SIZE_QUANTITIES:
+            cells[q.label.split(" (")[0].split(" =")[0]] = _fs_cell(r, q.name, q.name)
+            if q.scaled:
+                head = q.label.split(" (")[0] + " L_y"
+                cells[head] = _fs_cell(r, f"{q.name}_Ly", q.name)
+        rows.append(cells)
+    return pd.DataFrame(rows)
+
+
+def format_finite_size_fits(fits: pd.DataFrame) -> pd.DataFrame:
+    """The finite-size fits as text cells: the exponent of L_y over every size and over the
+    large gaps, whether it is the expected one, and the gap from which the quantity settles."""
+    rows = []
+    for _, r in fits.iterrows():
+        on = "ω L_y" if str(r.get("settled_on", "")).endswith("_Ly") else "itself"
+        settled = (
+            f"{_fmt(r.get('settled_ly'))}σ (N_t {_fmt(r.get('settled_n_total'))})"
+            if str(r.get("settled_status")) == "settled"
+            else str(r.get("settled_status"))
+        )
+        rows.append(
+            {
+                "source": _fmt(r.get("source")),
+                "quantity": _fmt(r.get("label")),
+                "exponent of L_y (all sizes)": _pm(r.get("exponent"), r.get("exponent_err"))
+                + f" ({_fmt(r.get('n_sizes'))} sizes)",
+                f"= {_fmt(r.get('expected'))}?": _fmt(r.get("consistent")),
+                f"exponent (L_y ≥ {LARGE_GAP:g}σ)": _pm(
+                    r.get("large_exponent"), r.get("large_exponent_err")
+                )
+                + f" ({_fmt(r.get('large_n_sizes'))} sizes)",
+                "settled on": on,
+                "no longer moves from": settled,
+                "value from there": _pm(r.get("settled_value"), r.get("settled_spread")),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
 def _table_html(df: pd.DataFrame) -> str:
     head = "".join(f"<th>{html.escape(str(c))}</th>" for c in df.columns)
     body = "".join(
@@ -154,6 +223,19 @@ def study_summary_html(results: StudyResults) -> str:
     summary = results.table("summary")
     if not summary.empty:
         parts.append(_table_html(format_summary(summary)))
+    fs = results.table("finite_size")
+    if has_sizes(fs):
+        parts.append("<h3>Finite size: against the gap L_y</h3>")
+        parts.append(
+            "<p>Contact law at the reference packing, aspect ratio 1; mean ± standard deviation "
+            "over seeds ([k/N]: determined for k of N seeds); ω L_y in σ/τ.  A quantity no "
+            "longer moves from the smallest gap L_k such that every larger gap's mean lies "
+            "within √(s_j² + s_K²) of the largest gap's (s: seed standard deviations).</p>"
+        )
+        parts.append(_table_html(format_finite_size(fs)))
+        fits = results.table("finite_size_fits")
+        if not fits.empty:
+            parts.append(_table_html(format_finite_size_fits(fits)))
     flow = results.table("flow_curves")
     if not flow.empty:
         cols = [
@@ -228,6 +310,17 @@ def summary_markdown(results: StudyResults) -> str:
             _md(_cells(done, cols)),
             "",
         ]
+    fs = results.table("finite_size")
+    if has_sizes(fs):
+        parts += ["### Finite size (gap L_y)", "", _md(format_finite_size(fs)), ""]
+        fits = results.table("finite_size_fits")
+        if not fits.empty:
+            parts += [
+                "### Finite size: power laws in L_y and the gap from which each number settles",
+                "",
+                _md(format_finite_size_fits(fits)),
+                "",
+            ]
     td = results.table("td_curves")
     if not td.empty:
         cols = [
