@@ -42,7 +42,7 @@ def _scans(product: dict[int, float], n_missing: int = 0) -> pd.DataFrame:
                     "omega_p": math.nan if bad else wp,
                     "fit_status": "not bracketed" if bad else "ok",
                     "omega_d_tau0.1": 1.3 * (1 + off) / ly, "omega_0": 0.5 * (1 + off) / ly,
-                    "n": 4.0 * (1 + off), "G0": 0.02 * (1 + off),
+                    "n": 4.0 * (1 + off), "G0": 0.02 * (1 + off), "static_below": 0.05,
                 }
             )  # fmt: skip
     other = dict(rows[0], damping_law="reservoir", omega_p=1.0)  # not of the family
@@ -107,6 +107,13 @@ def test_table_and_fits_from_per_scan_rows():
     assert lin.loc[1280, "omega_p_Ly_std"] == pytest.approx(0.045, rel=0.03)
     assert lin.loc[320, "omega_p_count"] == 0 and "not bracketed" in lin.loc[320, "omega_p_status"]
     assert lin.loc[1280, "G0_mean"] == pytest.approx(0.02)
+    # ω_d of a packing whose static profile is already τ below y/L_y: named, not averaged
+    scans2 = scans.copy()
+    first = scans2.index[:1]
+    scans2.loc[first, "omega_d_tau0.1"] = math.nan
+    scans2.loc[first, "static_below"] = 0.15
+    t2 = finite_size_tables(scans2, None, taus=(0.05, 0.1))["finite_size"].iloc[0]
+    assert t2["omega_d_count"] == 2 and t2["omega_d_status"] == "2/3: exceeded at the lowest ω"
     td_rows = tab[tab["source"] == "time domain A=0.8"]
     assert sorted(td_rows["n_total"]) == [320, 1280, 5120]  # A = 0.01 left out
     assert td_rows["Ly"].to_numpy() == pytest.approx([24.2, 48.4, 96.8])

@@ -273,7 +273,17 @@ def _reasons(rows: pd.DataFrame, q: Quantity) -> list[Any]:
     if q.name == "omega_0":
         return ["no − → + sign change"] * len(rows)
     if q.name == "omega_d":
-        return ["not reached in the sampled ω"] * len(rows)
+        # the static (lowest-ω) profile already below y/L_y by more than τ: ProfileShape's
+        # "exceeded at the lowest omega"; else the profile never departs by τ in the sampled ω
+        tau = float(q.column.removeprefix("omega_d_tau")) if "_tau" in q.column else _NAN
+        below = (
+            pd.to_numeric(rows["static_below"], errors="coerce").to_numpy(float)
+            if "static_below" in rows
+            else np.full(len(rows), _NAN)
+        )
+        return [
+            "exceeded at the lowest ω" if b > tau else "not reached in the sampled ω" for b in below
+        ]
     return ["undetermined"] * len(rows)
 
 
