@@ -136,6 +136,9 @@ def test_table_and_fits_from_per_scan_rows():
     fc = format_finite_size_fits(fits)
     assert "48.4σ (N_t 1280)" in set(fc["no longer moves from"])
     assert has_sizes(tab) and not has_sizes(tab[tab["n_total"] == 320])
+    # time-domain curves without any linear scan: rows without L_y, no error
+    alone = finite_size_table(pd.DataFrame(), td)[0]
+    assert len(alone) == 3 and alone["Ly"].isna().all()
 
 
 def test_table_of_an_empty_study_is_empty():

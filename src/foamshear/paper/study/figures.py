@@ -16,6 +16,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullFormatter, ScalarFormatter
 
 from foamshear.paper.reference import PAPER_CONFIG, SIMULATION
 from foamshear.paper.study.finite_size import has_sizes
@@ -649,15 +650,20 @@ def plot_finite_size(results: StudyResults, axes: Sequence[Axes] | None = None) 
                 if np.isfinite(sp):
                     ax.fill_between([l0, x.max() * 1.1], v - sp, v + sp, color="C2", alpha=0.15)
         ref = SIMULATION.get(q)
-        if ref is not None and ref.value is not None and not paper_ly.empty:
+        if ref is not None and not paper_ly.empty:
             ly0 = float(paper_ly.iloc[0])
-            ax.plot(ly0, ref.value * (ly0 if scaled else 1.0), "*", color="0.4", ms=8,
+            val = ref.value if ref.value is not None else ref.low
+            ax.plot(ly0, val * (ly0 if scaled else 1.0), "*", color="0.4", ms=8,
                     label="paper", zorder=5)  # fmt: skip
         ax.set_xscale("log")
         _log_if_positive(ax, "y")
         ax.set_xlabel(r"gap $L_y$ ($\sigma$)")
         ax.set_ylabel(ylabel.format(tau=tau))
         _legend(ax, fontsize=5.5)
+    for ax in axes[: 1 + len(_FS_PANELS)]:
+        ax.set_xticks([25, 50, 100, 200])
+        ax.xaxis.set_major_formatter(ScalarFormatter())
+        ax.xaxis.set_minor_formatter(NullFormatter())
     return axes
 
 

@@ -334,12 +334,13 @@ def finite_size_table(
     if td_curves is not None and not td_curves.empty and "amplitude" in td_curves:
         td = _family(td_curves, conf)
         td = td[np.isclose(td["amplitude"].astype(float), amplitude)].copy()
-        ly_of = {
-            (int(r["n_total"]), int(r["seed"])): float(r["Ly"])
-            for _, r in lin.iterrows()
-            if "Ly" in lin
-        }
-        by_n = lin.groupby("n_total")["Ly"].mean().to_dict() if "Ly" in lin else {}
+        has_ly = not lin.empty and "Ly" in lin
+        ly_of = (
+            {(int(r["n_total"]), int(r["seed"])): float(r["Ly"]) for _, r in lin.iterrows()}
+            if has_ly
+            else {}
+        )
+        by_n = lin.groupby("n_total")["Ly"].mean().to_dict() if has_ly else {}
         td["Ly"] = [
             ly_of.get((int(n), int(s)), by_n.get(int(n), _NAN))
             for n, s in zip(td["n_total"], td["seed"], strict=True)

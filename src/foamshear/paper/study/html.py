@@ -164,11 +164,13 @@ def format_finite_size_fits(fits: pd.DataFrame) -> pd.DataFrame:
                 "quantity": _fmt(r.get("label")),
                 "exponent of L_y (all sizes)": _pm(r.get("exponent"), r.get("exponent_err"))
                 + f" ({_fmt(r.get('n_sizes'))} sizes)",
-                f"= {_fmt(r.get('expected'))}?": _fmt(r.get("consistent")),
+                "law tested": "1/L_y" if float(r.get("expected", 0.0)) == -1.0 else "constant",
+                "holds (2 s.e.)": _fmt(r.get("consistent")),
                 f"exponent (L_y ≥ {LARGE_GAP:g}σ)": _pm(
                     r.get("large_exponent"), r.get("large_exponent_err")
                 )
                 + f" ({_fmt(r.get('large_n_sizes'))} sizes)",
+                "holds there": _fmt(r.get("large_consistent")),
                 "settled on": on,
                 "no longer moves from": settled,
                 "value from there": _pm(r.get("settled_value"), r.get("settled_spread")),
