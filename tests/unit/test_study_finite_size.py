@@ -175,3 +175,18 @@ def test_the_finite_size_grids_of_the_phase_study():
     quick = load_study("phase_study", preset="quick")
     q = [s for s in expand_linear(quick) if "finite_size" in s.grids]
     assert sorted({s.packing.n_total for s in q}) == [320, 720, 1280]
+
+
+def test_html_fragment_and_markdown_have_the_finite_size_section():
+    from foamshear.paper.study import StudyResults, StudySpec
+    from foamshear.paper.study.html import study_summary_html, summary_markdown
+
+    tables = finite_size_tables(_scans({n: 0.9 for n in SIZES}), None, taus=(0.1,))
+    res = StudyResults(spec=StudySpec(name="fs"), tables=tables)
+    html = study_summary_html(res)
+    assert "Finite size: against the gap L_y" in html and html.count("<table") == 2
+    md = summary_markdown(res)
+    assert "### Finite size (gap L_y)" in md and "| linear response | 20480 |" in md
+    # one size only: no section (nothing to say about L_y)
+    one = {k: v[v["n_total"] == 320] for k, v in tables.items() if "n_total" in v}
+    assert "Finite size" not in study_summary_html(StudyResults(spec=res.spec, tables=one))
