@@ -246,6 +246,9 @@ class Executor:
                         "NUMBA_NUM_THREADS": kernel_threads,
                         "OMP_NUM_THREADS": "1",
                         "MKL_NUM_THREADS": "1",
+                        # one BLAS thread: OpenBLAS's own threads made a loaded machine's
+                        # linear scans 40 times slower
+                        "OPENBLAS_NUM_THREADS": "1",
                     },
                 )
             self._client = Client(self._cluster)
