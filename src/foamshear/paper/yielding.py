@@ -40,6 +40,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -95,19 +96,29 @@ def _write_json(path: Path, data: Any) -> None:
     os.replace(tmp, path)
 
 
+def _aspect_tag(aspect: float) -> str:
+    """The part of a cache name that tells a non-square cell (empty for L_x = L_y)."""
+    return "" if math.isclose(float(aspect), 1.0) else f"_a{float(aspect):g}"
+
+
 def jamming_scan(
-    out: Path, n_total: int, seed: int, phis: Sequence[float], log: Log = print
+    out: Path,
+    n_total: int,
+    seed: int,
+    phis: Sequence[float],
+    log: Log = print,
+    aspect: float = 1.0,
 ) -> dict[str, Any]:
     """p(φ) of one seed (cached in ``OUT/jamming``) and its `JammingFit`."""
     from foamshear.analysis.jamming import JammingFit
     from foamshear.model.jamming import pressure_scan
 
-    path = Path(out) / "jamming" / f"n{n_total}_s{seed}.json"
+    path = Path(out) / "jamming" / f"n{n_total}{_aspect_tag(aspect)}_s{seed}.json"
     if path.is_file():
         data = json.loads(path.read_text())
     else:
         t0 = time.perf_counter()
-        rows = pressure_scan(phis, n_total=n_total, seed=seed)
+        rows = pressure_scan(phis, n_total=n_total, seed=seed, aspect=aspect)
         data = {"n_total": n_total, "seed": seed, "rows": rows,
                 "wall_s": time.perf_counter() - t0}  # fmt: skip
         _write_json(path, data)
@@ -123,7 +134,8 @@ def static_modulus(out: Path, packing: Any, log: Log = print) -> dict[str, Any]:
     from foamshear.linear.response import linear_response
 
     a = packing.attrs
-    path = Path(out) / "linear" / f"n{a['n_total']}_s{a['seed']}_phi{a['phi']:g}.json"
+    tag = _aspect_tag(a.get("aspect", 1.0))
+    path = Path(out) / "linear" / f"n{a['n_total']}{tag}_s{a['seed']}_phi{a['phi']:g}.json"
     if path.is_file():
         return dict(json.loads(path.read_text()))
     lr = linear_response(packing, [1e-7], particles=False)
@@ -508,18 +520,45 @@ def geometry_packing(out: Path, geometry: str, seed: int, phi: float = 0.86) -> 
     return p
 
 
+def _geometry_path(out: Path, geometry: str, seed: int, damping: float, phi: float) -> Path:
+    """The JSON file of one `geometry_row` (φ named unless it is 0.86)."""
+    at = "" if math.isclose(phi, 0.86) else f"_phi{phi:g}"
+    return Path(out) / "geometry" / f"{geometry}_s{seed}{at}_b{damping:g}.json"
+
+
 def geometry_row(
-    out: Path, geometry: str, seed: int, damping: float = 2.0, log: Log = print
+    out: Path,
+    geometry: str,
+    seed: int,
+    damping: float = 2.0,
+    log: Log = print,
+    phi: float = 0.86,
 ) -> dict[str, Any]:
     """ω_p, n (the paper's construction), ω_d (τ = 0.05, 0.1), G₀, ω_s = √(G₀/ρ)/L_y of the
-    linear response of one packing (cached as JSON)."""
+    linear response of one packing (cached as JSON).
+
+    A packing that is unjammed at ``phi`` (no force network, no static modulus) gives a row with
+    ``status`` = "unjammed" and NaN frequencies.
+    """
     from foamshear.linear.response import linear_response
     from foamshear.paper.study.phase import phase_metrics
 
-    path = Path(out) / "geometry" / f"{geometry}_s{seed}_b{damping:g}.json"
+    path = _geometry_path(out, geometry, seed, damping, phi)
     if path.is_file():
         return dict(json.loads(path.read_text()))
-    p = geometry_packing(out, geometry, seed)
+    try:
+        p = geometry_packing(out, geometry, seed, phi)
+    except ValueError as exc:
+        if "unjammed" not in str(exc):
+            raise
+        nan = math.nan
+        row = {"geometry": geometry, "seed": seed, "damping": damping, "phi": phi,
+               "status": "unjammed", "pressure": 0.0, "G0": 0.0, "omega_s": 0.0,
+               "omega_p": nan, "n": nan, "n_err": nan, "omega_d_005": nan,
+               "omega_d_01": nan, "omega_d_lowest": nan}  # fmt: skip
+        _write_json(path, row)
+        log(f"{geometry} seed {seed} phi {phi:g}: unjammed")
+        return row
     t0 = time.perf_counter()
     lr = linear_response(p, OMEGAS, damping=damping, particles=False)
     pm = phase_metrics(lr.omega, lr.Delta)
@@ -532,10 +571,11 @@ def geometry_row(
         "omega_p": pm.omega_p, "n": pm.n, "n_err": pm.n_err,
         "omega_d_005": lr.profile_shape(0.05).omega_d, "omega_d_01": lr.profile_shape(0.1).omega_d,
         "omega_d_lowest": lr.profile_shape(0.05, reference="lowest").omega_d,
-        "wall_s": time.perf_counter() - t0,
+        "wall_s": time.perf_counter() - t0, "status": "ok",
     }  # fmt: skip
     _write_json(path, row)
-    log(f"{geometry} seed {seed}: omega_p {row['omega_p']:.3g}, omega_d {row['omega_d_01']:.3g}")
+    log(f"{geometry} seed {seed} phi {phi:g} b* {damping:g}: omega_p {row['omega_p']:.3g}, "
+        f"omega_d {row['omega_d_01']:.3g}")  # fmt: skip
     return row
 
 
@@ -583,6 +623,387 @@ def geometry_table(
             "omega_d_01/omega_c[paper]": float(wd or math.nan) / oc_exp,
             "omega_d_01/omega_c[paper]_std": float(wde or math.nan) / oc_exp}  # fmt: skip
     return [*out, sim, raft]
+
+
+# ------------------------------------------------------------------------------------------------
+# The calibration of φ and b* at both geometries (linear response, A → 0)
+# ------------------------------------------------------------------------------------------------
+#: The two geometries of `geometry_packing`.
+GEOMETRIES = ("paper", "raft")
+
+
+def calibration_series(preset: str = "full") -> list[tuple[float, float]]:
+    """The (φ, b*) series of a `foamshear.paper.reproduce` preset (b* at its φ_ref, then φ at
+    its b*_ref)."""
+    from foamshear.paper.reproduce import load_preset
+
+    return [(float(phi), float(b)) for phi, b in load_preset(preset).series()]
+
+
+def calibration_scan(
+    out: Path,
+    seeds: Sequence[int] = (0, 1, 2),
+    preset: str = "full",
+    geometries: Sequence[str] = GEOMETRIES,
+    log: Log = print,
+) -> list[dict[str, Any]]:
+    """`geometry_row` of every (φ, b*) of ``preset``'s series, geometry and seed (resumable:
+    each row is its own JSON file; all of one seed before the next)."""
+    rows = []
+    for seed in seeds:
+        for geometry in geometries:
+            for phi, b in calibration_series(preset):
+                rows.append(geometry_row(out, geometry, seed, damping=b, log=log, phi=phi))
+    return rows
+
+
+def calibration_table(
+    rows: Sequence[dict[str, Any]],
+    crossovers: Mapping[str, tuple[float, float]],
+    omega_d_key: str = "omega_d_01",
+) -> dict[str, Any]:
+    """ω_d/ω_c and ω_p/ω_c of every (geometry, φ, b*) and the raft calibration of each geometry.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        `geometry_row` results (several seeds per point).
+    crossovers : mapping
+        name → (γ̇_c, its error) [1/τ]; ω_c = 2πγ̇_c is the same for every (φ, b*).
+    omega_d_key : str
+        The ω_d of the rows (``"omega_d_01"``: τ = 0.1, the geometry table's).
+
+    Returns
+    -------
+    dict
+        ``points``: one row per (geometry, φ, b*) with the seed mean, standard deviation and
+        count of ω_p, ω_d, n, G₀ and, per crossover, the ratios with the standard error of the
+        seed mean combined with the relative error of ω_c; ``calibration``: per geometry and
+        crossover, `foamshear.experiment.calibration.calibrate` of those ratios against the
+        raft's (`foamshear.paper.reference.experimental_ratios`) — best point, χ², the points
+        within 1σ of both, and every point's z.
+    """
+    import pandas as pd
+
+    from foamshear.experiment.calibration import calibrate
+    from foamshear.paper.reference import experimental_ratios
+
+    def key(r: dict[str, Any]) -> tuple[str, float, float]:
+        return (str(r["geometry"]), round(float(r["phi"]), 4), round(float(r["damping"]), 4))
+
+    groups: dict[tuple[str, float, float], list[dict[str, Any]]] = {}
+    for r in rows:
+        groups.setdefault(key(r), []).append(r)
+    points = []
+    for (geometry, phi, b), rs in sorted(groups.items(), key=lambda kv: (kv[0][0] != "paper",
+                                                                          kv[0])):  # fmt: skip
+        unjammed = sum(r.get("status") == "unjammed" for r in rs)
+        entry: dict[str, Any] = {"geometry": geometry, "phi": phi, "damping": b,
+                                 "seeds": len(rs), "unjammed": unjammed}  # fmt: skip
+        for k in ("G0", "pressure", "omega_p", "n", "omega_d_01", "omega_d_005", "omega_s"):
+            m, sd, n = _mean_std([r.get(k, math.nan) for r in rs])
+            entry[k], entry[f"{k}_std"], entry[f"{k}_n"] = m, sd, n
+        for name, (gc, gc_err) in crossovers.items():
+            oc, rel_c = 2 * math.pi * gc, gc_err / gc
+            for which, w in (("d", omega_d_key), ("p", "omega_p")):
+                m, sd, n = entry[w], entry[f"{w}_std"], entry[f"{w}_n"]
+                se = sd / math.sqrt(n) if n > 1 else math.nan
+                r = m / oc
+                entry[f"omega_{which}_over_omega_c[{name}]"] = r
+                entry[f"omega_{which}_over_omega_c_err[{name}]"] = abs(r) * math.hypot(
+                    se / m if n > 1 else math.nan, rel_c
+                )
+        points.append(entry)
+    calibration: dict[str, Any] = {}
+    exp = experimental_ratios()
+    for geometry in sorted({p["geometry"] for p in points}, key=lambda g: g != "paper"):
+        for name in crossovers:
+            table = pd.DataFrame([
+                {"phi": p["phi"], "damping": p["damping"],
+                 **{f"omega_{w}_over_omega_c{e}": p[f"omega_{w}_over_omega_c{e}[{name}]"]
+                    for w in ("d", "p") for e in ("", "_err")}}
+                for p in points if p["geometry"] == geometry
+            ])  # fmt: skip
+            where = f"{geometry}[{name}]"
+            try:
+                cal = calibrate(table, exp)
+            except ValueError as exc:
+                calibration[where] = {"status": f"not determined: {exc}"}
+                continue
+            t = cal.table
+            calibration[where] = {
+                "status": "ok", "geometry": geometry, "crossover": name,
+                "gamma_dot_c": crossovers[name][0], "gamma_dot_c_err": crossovers[name][1],
+                **cal.to_dict(),
+                "z": [{"phi": float(a), "damping": float(b), "z_d": float(zd), "z_p": float(zp),
+                       "chi2": float(c)}
+                      for a, b, zd, zp, c in zip(t["phi"], t["damping"], t["z_d"], t["z_p"],
+                                                 t["chi2"], strict=True)],
+            }  # fmt: skip
+    return {"points": points, "calibration": calibration, "omega_d": omega_d_key,
+            "experiment": {"omega_d_over_omega_c": list(exp.ratio("d")),
+                           "omega_p_over_omega_c": list(exp.ratio("p"))}}  # fmt: skip
+
+
+def write_calibration_figure(path: Path, table: dict[str, Any], crossover: str) -> Path:
+    """ω_d/ω_c and ω_p/ω_c against b* (φ = 0.86) and φ (b* = 2) for both geometries, with the
+    raft's band (the paper's figure 13 in the A → 0 limit), as a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    pts = table["points"]
+    exp = table["experiment"]
+    fig, axes = plt.subplots(2, 2, figsize=(9.0, 6.6), sharey="row")
+    style = {"paper": ("o-", "tab:blue", "paper geometry (N_t = 1280, 48σ)"),
+             "raft": ("s--", "tab:orange", "raft geometry (4 : 1, 36σ)")}  # fmt: skip
+    for row, which in enumerate(("d", "p")):
+        r_exp, e_exp = exp[f"omega_{which}_over_omega_c"]
+        for col, (var, fixed, fval) in enumerate((("damping", "phi", 0.86),
+                                                  ("phi", "damping", 2.0))):  # fmt: skip
+            ax = axes[row, col]
+            ax.axhspan(r_exp - e_exp, r_exp + e_exp, color="0.8", label="raft (± error)")
+            for geometry, (fmt, color, label) in style.items():
+                sel = sorted((p for p in pts if p["geometry"] == geometry
+                              and math.isclose(p[fixed], fval)), key=lambda p: p[var])  # fmt: skip
+                if not sel:
+                    continue
+                x = [p[var] for p in sel]
+                y = [p[f"omega_{which}_over_omega_c[{crossover}]"] for p in sel]
+                e = [p[f"omega_{which}_over_omega_c_err[{crossover}]"] for p in sel]
+                ax.errorbar(x, y, yerr=e, fmt=fmt, color=color, ms=4, capsize=2, label=label)
+            ax.set_xlabel("b*" if var == "damping" else "φ")
+            ax.set_title(f"{'φ = 0.86' if var == 'damping' else 'b* = 2'}", fontsize=9)
+            if col == 0:
+                ax.set_ylabel(f"ω_{which}/ω_c")
+            ax.set_yscale("log")
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle(f"linear response (A → 0), ω_c = 2π γ̇_c [{crossover}] of the paper geometry",
+                 fontsize=9)  # fmt: skip
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+# ------------------------------------------------------------------------------------------------
+# Every state point of `reproduce` and of the phase study: p, φ − φ_J, G₀, σ_y
+# ------------------------------------------------------------------------------------------------
+#: The packings of `reproduce`'s presets (``test``, ``quick``, ``full``) and of the phase study
+#: (``phase_study.toml`` and its quick preset), one entry per (N_t, L_x/L_y, φ) with the seeds
+#: they use and where.  p, φ_J, G₀ and σ_y depend on the packing alone, not on b* or the damping
+#: law.
+STATE_POINTS: tuple[tuple[int, float, float, tuple[int, ...], str], ...] = (
+    (160, 1.0, 0.86, (0,), "test"),
+    (160, 1.0, 0.90, (0,), "test"),
+    (320, 1.0, 0.84, (0,), "study flow curves"),
+    (320, 1.0, 0.86, (0, 1, 2, 3, 4), "quick; study size, flow curves; quick study"),
+    (320, 1.0, 0.88, (0,), "quick; study flow curves"),
+    (320, 1.0, 0.90, (0, 1, 2), "quick; study flow curves; quick study"),
+    (320, 1.0, 0.92, (0,), "study flow curves"),
+    (1280, 1.0, 0.84, (0, 1, 2, 3, 4), "study packings"),
+    (1280, 1.0, 0.85, (0,), "full"),
+    (1280, 1.0, 0.86, (0, 1, 2, 3, 4), "full (reference); study"),
+    (1280, 1.0, 0.87, (0,), "full"),
+    (1280, 1.0, 0.88, (0, 1, 2, 3, 4), "full; study packings"),
+    (1280, 1.0, 0.89, (0,), "full"),
+    (1280, 1.0, 0.90, (0, 1, 2, 3, 4), "full; study packings"),
+    (1280, 1.0, 0.92, (0, 1, 2, 3, 4), "study packings"),
+    (1280, 0.5, 0.86, (0, 1, 2), "study aspect"),
+    (1280, 2.0, 0.86, (0, 1, 2), "study aspect"),
+    (5120, 1.0, 0.86, (0, 1, 2), "study size"),
+)
+#: The AQS run of a state point: a coarser step than `AQS_RUN` (its bias: docs/quasistatic.md).
+STATE_POINT_AQS_RUN = {"strain_step": 1e-3, "max_strain": 1.5}
+
+
+def jamming_phis(n_total: int) -> tuple[float, ...]:
+    """The φ of the jamming scan of a size: `JAMMING_PHIS`, below N_t = 1280 `JAMMING_PHIS_320`."""
+    return JAMMING_PHIS if n_total >= 1280 else JAMMING_PHIS_320
+
+
+def state_point_seed(
+    out: Path,
+    n_total: int,
+    phi: float,
+    seed: int,
+    aspect: float = 1.0,
+    aqs_run: dict[str, Any] | None = None,
+    jamming: bool = True,
+    run_missing: bool = True,
+    log: Log = print,
+) -> dict[str, Any]:
+    """p, φ_J, φ − φ_J, G₀ and (with ``aqs_run``) σ_y, γ_y and γ₀/γ_y of one packing.
+
+    Parameters
+    ----------
+    out : Path
+        The study folder (packings and AQS records in its store, caches as `seed_row`'s).
+    n_total, phi, seed, aspect
+        The packing (`make_packing`, size ratio 2).
+    aqs_run : dict, optional
+        The AQS run (``strain_step``, ``max_strain``); None: no σ_y.  Where the store holds a
+        complete `AQS_RUN` of the packing (the study's finer step), that one is used instead.
+    jamming : bool
+        Run the seed's jamming scan (`jamming_phis`) if it is not on disk; else φ_J only from
+        a scan that is.
+    run_missing : bool
+        False: only read what is on disk (a packing, scan or AQS record not there is left out;
+        G₀ of a packing there is computed).
+
+    Returns
+    -------
+    dict
+        ``status`` ("ok" or "unjammed": p = G₀ = σ_y = 0), the packing, ``pressure`` [ε/σ²],
+        ``phi_J``, ``phi_J_err``, ``phi_minus_phi_J``, ``G0`` [ε/σ²], ``Ly`` [σ] and, where
+        measured, ``sigma_y``, ``sigma_y_err`` [ε/σ²], ``gamma_y`` = σ_y/G₀, ``gamma0_over_gamma_y``
+        (γ₀ = A/L_y at the default amplitude A), ``events_per_strain``, ``aqs_strain_step``,
+        ``aqs_max_strain``, ``aqs_wall_s`` [s].
+    """
+    from foamshear.analysis.yielding import QuasistaticCurve
+    from foamshear.model.packing import Packing
+    from foamshear.model.params import OscillatoryParams, default
+    from foamshear.workflow.quasistatic import make_packing_task, quasistatic_key
+    from foamshear.workflow.store import Store, packing_key
+
+    out = Path(out)
+    row: dict[str, Any] = {"n_total": n_total, "aspect": aspect, "phi": phi, "seed": seed}
+    scan = out / "jamming" / f"n{n_total}{_aspect_tag(aspect)}_s{seed}.json"
+    if (jamming and run_missing) or scan.is_file():
+        try:
+            fit = jamming_scan(out, n_total, seed, jamming_phis(n_total), log=log, aspect=aspect)
+            row.update(phi_J=fit["fit"].phi_j, phi_J_err=fit["fit"].phi_j_err,
+                       phi_minus_phi_J=phi - fit["fit"].phi_j)  # fmt: skip
+        except ValueError as exc:
+            row["phi_J_status"] = f"not determined: {exc}"
+    pk = {"n_total": n_total, "phi": phi, "size_ratio": 2.0, "aspect": aspect, "seed": seed}
+    root = out / "store"
+    Store(str(root))
+    there = Store(str(root), create=False).status(packing_key(pk), "packings")
+    if not run_missing and there == "missing":
+        return {**row, "status": "not run"}
+    made = make_packing_task(str(root), pk)
+    if made["status"] == "failed":
+        if "unjammed" not in str(made.get("error")):
+            raise RuntimeError(f"packing {pk}: {made['error']}")
+        row.update(status="unjammed", pressure=0.0, G0=0.0)
+        if aqs_run is not None:
+            row.update(sigma_y=0.0, sigma_y_err=0.0)
+        return row
+    packing = Packing.load(Store(str(root), create=False).packing_dir(packing_key(pk))
+                           / "packing.gsd")  # fmt: skip
+    g0 = static_modulus(out, packing, log=log)["G0"]
+    row.update(status="ok", pressure=float(packing.attrs["pressure"]), G0=g0, Ly=packing.ly)
+    if aqs_run is None:
+        return row
+    finer = quasistatic_key({"packing": pk, "run": AQS_RUN})
+    if Store(str(root), create=False).status(finer) == "complete":
+        aqs_run = AQS_RUN  # the study's finer run of this packing, where it exists
+    key = quasistatic_key({"packing": pk, "run": aqs_run})
+    if not run_missing and Store(str(root), create=False).status(key) != "complete":
+        return row
+    run = aqs_record(root, pk, aqs_run, log=log)
+    qc = QuasistaticCurve().compute(run.dataset)
+    gamma0 = default(OscillatoryParams, "amplitude") / packing.ly
+    row.update(
+        sigma_y=qc.yield_stress, sigma_y_err=qc.yield_stress_err,
+        gamma_y=qc.yield_stress / g0 if g0 > 0 else math.nan,
+        gamma0_over_gamma_y=gamma0 * g0 / qc.yield_stress if qc.yield_stress > 0 else math.nan,
+        events_per_strain=qc.event_rate, aqs_strain_step=float(aqs_run["strain_step"]),
+        aqs_max_strain=float(aqs_run["max_strain"]),
+        aqs_wall_s=float(run.dataset.attrs["wall_time_s"]),
+    )  # fmt: skip
+    return row
+
+
+#: Columns of the state-point table: (key of `state_point_seed`, symbol, unit).
+STATE_POINT_COLUMNS: tuple[tuple[str, str, str], ...] = (
+    ("pressure", "p", "ε/σ²"),
+    ("phi_J", "φ_J", "1"),
+    ("phi_minus_phi_J", "φ − φ_J", "1"),
+    ("G0", "G₀", "ε/σ²"),
+    ("sigma_y", "σ_y", "ε/σ²"),
+    ("gamma_y", "γ_y = σ_y/G₀", "1"),
+    ("gamma0_over_gamma_y", "γ₀/γ_y", "1"),
+)
+
+
+def state_point_table(
+    seed_rows: Sequence[dict[str, Any]],
+    points: Sequence[tuple[int, float, float, tuple[int, ...], str]] = STATE_POINTS,
+) -> list[dict[str, Any]]:
+    """One row per state point of ``points``: mean, standard deviation over seeds and count of
+    every `STATE_POINT_COLUMNS` quantity of ``seed_rows``, with the seeds measured for each and
+    the δγ of its σ_y."""
+    out = []
+    for n_total, aspect, phi, seeds, used in points:
+        rs = [r for r in seed_rows if r["n_total"] == n_total and math.isclose(r["phi"], phi)
+              and math.isclose(r.get("aspect", 1.0), aspect) and r["seed"] in seeds]  # fmt: skip
+        unjammed = sum(r.get("status") == "unjammed" for r in rs)
+        row: dict[str, Any] = {"n_total": n_total, "aspect": aspect, "phi": phi,
+                               "seeds_used": " ".join(map(str, seeds)), "used_by": used,
+                               "unjammed": unjammed}  # fmt: skip
+        for k, _, _ in STATE_POINT_COLUMNS:
+            have = [r for r in rs if math.isfinite(r.get(k, math.nan))]
+            m, sd, n = _mean_std([r[k] for r in have])
+            row[k], row[f"{k}_std"], row[f"{k}_n"] = m, sd, n
+            row[f"{k}_seeds"] = " ".join(str(r["seed"]) for r in have)
+        steps = sorted({r["aqs_strain_step"] for r in rs if "aqs_strain_step" in r})
+        row["aqs_strain_step"] = " ".join(f"{s:g}" for s in steps)
+        out.append(row)
+    return out
+
+
+def state_point_plan() -> list[tuple[int, float, float, int, bool, bool]]:
+    """The order in which `state_points` measures the seeds of `STATE_POINTS`: (N_t, aspect,
+    φ, seed, jamming scan?, AQS?), cheapest and most used first.
+
+    1. p, φ_J and G₀ of every seed whose jamming scan is cheap (N_t ≤ 1280, square cell, seeds
+       0–2), and of seeds 0–2 at N_t = 320;
+    2. σ_y (AQS) of seed 0 at every φ of N_t = 1280 and of every seed at N_t ≤ 320;
+    3. the two aspect ratios (seed 0: scan and AQS; seeds 1, 2: p and G₀);
+    4. seeds 3, 4 at N_t = 1280 (their scans), σ_y of seeds 1, 2 at N_t = 1280;
+    5. N_t = 5120: p and G₀ only (a scan or an AQS run of 5120 disks is beyond this study).
+    """
+    plan: list[tuple[int, float, float, int, bool, bool]] = []
+    pts = STATE_POINTS
+    square = [(n, a, phi, seeds) for n, a, phi, seeds, _ in pts if a == 1.0 and n <= 1280]
+    plan += [(n, 1.0, phi, s, True, False) for n, _, phi, seeds in square for s in seeds
+             if s <= 2]  # fmt: skip
+    plan += [(n, 1.0, phi, 0, True, True) for n, _, phi, _ in square if n == 1280]
+    plan += [(n, 1.0, phi, s, True, True) for n, _, phi, seeds in square for s in seeds
+             if n < 1280]  # fmt: skip
+    plan += [(n, a, phi, s, s == 0, s == 0) for n, a, phi, seeds, _ in pts if a != 1.0
+             for s in seeds]  # fmt: skip
+    plan += [(n, 1.0, phi, s, True, False) for n, _, phi, seeds in square for s in seeds
+             if s > 2]  # fmt: skip
+    plan += [(n, 1.0, phi, s, True, True) for n, _, phi, seeds in square for s in seeds
+             if n == 1280 and s in (1, 2)]  # fmt: skip
+    plan += [(n, a, phi, s, False, False) for n, a, phi, seeds, _ in pts if n > 1280
+             for s in seeds]  # fmt: skip
+    return plan
+
+
+def state_points(
+    out: Path,
+    plan: Sequence[tuple[int, float, float, int, bool, bool]],
+    log: Log = print,
+    run_missing: bool = True,
+) -> list[dict[str, Any]]:
+    """`state_point_seed` of every (N_t, aspect, φ, seed, jamming scan?, AQS?) of ``plan``, in
+    that order (resumable), with `STATE_POINT_AQS_RUN`."""
+    rows = []
+    for n_total, aspect, phi, seed, jam, aqs in plan:
+        t0 = time.perf_counter()
+        rows.append(state_point_seed(out, n_total, phi, seed, aspect,
+                                     STATE_POINT_AQS_RUN if aqs else None, jamming=jam,
+                                     run_missing=run_missing, log=log))  # fmt: skip
+        log(f"state point N_t={n_total} a={aspect:g} phi={phi:g} seed {seed}: "
+            f"{time.perf_counter() - t0:.0f} s")  # fmt: skip
+    return rows
 
 
 # ------------------------------------------------------------------------------------------------
@@ -933,7 +1354,8 @@ def tables(
     write_table(t / "must_show", must)
     crossover = {k: _mean_std([r.get(f"gamma_dot_{k}", math.nan) for r in groups["n1280"]])[0]
                  for k in ("rule", "hb", "2sy")}  # fmt: skip
-    geo_rows = [json.loads(p.read_text()) for p in sorted((out / "geometry").glob("*_b2.json"))]
+    geo_rows = [json.loads(p.read_text()) for p in sorted((out / "geometry").glob("*_b2.json"))
+                if re.fullmatch(r"[a-z]+_s\d+_b2\.json", p.name)]  # φ = 0.86 only  # fmt: skip
     geo = geometry_table(geo_rows, crossover) if geo_rows else []
     write_table(t / "geometry", geo)
     result: dict[str, Any] = {"groups": groups, "must_show": must, "geometry": geo}
@@ -946,24 +1368,86 @@ def tables(
     return result
 
 
+def reference_crossovers(out: Path) -> dict[str, tuple[float, float]]:
+    """γ̇_c of the paper geometry's flow curves (``OUT/tables/seeds_n1280.json`` of `tables`):
+    ``"hb10"`` = (10σ_y/K)^(1/n) and ``"rule"`` = the paper's 10 % rule, each (mean, standard
+    deviation over the seeds) [1/τ]."""
+    rows = json.loads((Path(out) / "tables" / "seeds_n1280.json").read_text())
+    out_: dict[str, tuple[float, float]] = {}
+    for name, key in (("hb10", "gamma_dot_hb10"), ("rule", "gamma_dot_rule")):
+        m, sd, _ = _mean_std([r.get(key, math.nan) for r in rows])
+        out_[name] = (m, sd)
+    return out_
+
+
+def write_state_point_tables(out: Path, rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """`state_point_table` of ``rows`` as ``OUT/tables/state_points``.csv|json, and the rows
+    per seed as ``state_point_seeds``; returns the table."""
+    t = Path(out) / "tables"
+    write_table(t / "state_point_seeds", rows)
+    table = state_point_table(rows)
+    write_table(t / "state_points", table)
+    return table
+
+
+def write_calibration(
+    out: Path, figures: Path | None = None, seeds: Sequence[int] = (0, 1, 2)
+) -> dict[str, Any]:
+    """`calibration_table` of the rows on disk (``OUT/geometry``, no new run) with
+    `reference_crossovers`, as ``OUT/tables/calibration.json`` and ``calibration_points.csv``;
+    with ``figures``, `write_calibration_figure` for each crossover."""
+    rows = [json.loads(_geometry_path(out, g, s, b, phi).read_text())
+            for s in seeds for g in GEOMETRIES for phi, b in calibration_series()
+            if _geometry_path(out, g, s, b, phi).is_file()]  # fmt: skip
+    table = calibration_table(rows, reference_crossovers(out))
+    t = Path(out) / "tables"
+    _write_json(t / "calibration.json", table)
+    write_table(t / "calibration_points", table["points"])
+    if figures is not None:
+        for name in reference_crossovers(out):
+            write_calibration_figure(Path(figures) / f"calibration_{name}.png", table, name)
+    return table
+
+
 def main(argv: Sequence[str] | None = None) -> None:
-    """``python -m foamshear.paper.yielding {study,collapse,tables} --out DIR``.
+    """``python -m foamshear.paper.yielding {study,collapse,tables,state-points,calibration}
+    --out DIR``.
 
     ``study`` runs every piece of the paper's system (resumable), ``collapse`` the flow curves
     of the near-jamming collapse, ``tables`` writes the tables (and ``--figures DIR``, the
-    figures) from what is on disk.
+    figures) from what is on disk; ``state-points`` measures p, φ − φ_J, G₀ and σ_y of every
+    `STATE_POINTS` seed in the order of `state_point_plan`, ``calibration`` the linear response
+    of every (φ, b*) of the full reproduction at both geometries and the raft calibration (after
+    ``tables``: it takes γ̇_c from them).
     """
     import argparse
 
     ap = argparse.ArgumentParser(description="AQS yield stress, phi_J, gamma_dot_c, collapse")
-    ap.add_argument("what", choices=["study", "collapse", "tables"])
+    ap.add_argument("what", choices=["study", "collapse", "tables", "state-points",
+                                     "calibration"])  # fmt: skip
     ap.add_argument("--out", type=Path, default=Path("results/aqs"))
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--n-total", type=int, default=1280)
     ap.add_argument("--phis", type=float, nargs="+", default=list(COLLAPSE_PHIS))
     ap.add_argument("--collapse-seed", type=int, default=1)
     ap.add_argument("--figures", type=Path, default=None)
+    ap.add_argument("--read-only", action="store_true",
+                    help="state-points: tabulate what is on disk, start no run")  # fmt: skip
     args = ap.parse_args(argv)
+    if args.what == "state-points":
+        rows = state_points(args.out, state_point_plan(), run_missing=not args.read_only)
+        table = write_state_point_tables(args.out, rows)
+        for r in table:
+            print(f"N_t={r['n_total']:5d} a={r['aspect']:g} phi={r['phi']:.2f}  "
+                  f"p={r['pressure']:.3g}  dphi={r['phi_minus_phi_J']:.3g}  G0={r['G0']:.3g}  "
+                  f"sy={r['sigma_y']:.3g}")  # fmt: skip
+        return
+    if args.what == "calibration":
+        calibration_scan(args.out, args.seeds)
+        cal = write_calibration(args.out, args.figures, args.seeds)
+        for where, c in cal["calibration"].items():
+            print(where, c.get("best"), c.get("n_agree"))
+        return
     if args.what == "study":
         run_study(args.out, args.seeds, args.n_total)
     elif args.what == "collapse":  # every flow curve first, then the AQS runs
