@@ -28,6 +28,7 @@ from typer.testing import CliRunner
 
 from foamshear.analysis import PhaseCrossover
 from foamshear.cli import app
+from foamshear.model.packing import Packing
 from foamshear.paper.report import format_value
 from foamshear.paper.reproduce import PRESETS, reproduce
 from foamshear.workflow.store import Store
@@ -64,6 +65,22 @@ def test_every_figure_and_the_report_are_written(reproduced) -> None:
     assert (out / "sweep.nc").is_file() and (out / "sweep.toml").is_file()
     n_points = len(expand(PRESETS["test"].sweep_spec()))
     assert results["points"] == n_points == results["computed_now"] and not results["failed"]
+
+
+def test_every_packing_of_the_series_has_its_pressure_in_the_state_point_table(reproduced):
+    """The test preset has no quasistatic part: p only (read from the packings, no new run)."""
+    out, results = reproduced
+    rows = results["state_points"]
+    preset = PRESETS["test"]
+    assert [r["phi"] for r in rows] == sorted({phi for phi, _ in preset.series()})
+    store = Store(out / "store", create=False)
+    for r in rows:
+        assert r["status"] == "ok" and "G0" not in r and "sigma_y" not in r
+        key = next(p.packing_key for p in expand(preset.sweep_spec()) if p.packing.phi == r["phi"])
+        packing = Packing.load(store.packing_dir(key) / "packing.gsd")
+        assert r["pressure"] == pytest.approx(packing.attrs["pressure"])
+    assert rows[-1]["pressure"] > rows[0]["pressure"] > 0  # further from jamming at higher φ
+    assert "Every state point: p, φ − φ_J, G₀, σ_y" in (out / "report.html").read_text()
 
 
 def test_the_printed_plan_counts_the_steps_the_engine_takes(reproduced) -> None:

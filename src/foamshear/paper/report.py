@@ -374,6 +374,37 @@ def _quasistatic(q: dict[str, Any]) -> str:
     )
 
 
+def _state_points(rows: Sequence[dict[str, Any]]) -> str:
+    """p, φ − φ_J, G₀, σ_y, γ_y and γ₀/γ_y of the packing of every φ of the series."""
+    if not rows:
+        return "<p>No state point.</p>"
+
+    def cell(r: dict[str, Any], key: str, err: str | None = None) -> tuple[str, str]:
+        return (format_value(r.get(key), r.get(err) if err else None), "num")
+
+    header = ["φ", "N_t / seed", "p [ε/σ²]", "φ − φ_J", "G₀ [ε/σ²]", "σ_y [ε/σ²]", "δγ", "γ_y",
+              "γ₀/γ_y", "note"]  # fmt: skip
+    body = []
+    for r in rows:
+        step = r.get("aqs_strain_step")
+        body.append([
+            (format_value(r.get("phi")), "num"),
+            (_esc(f"{r.get('n_total', '')} / {r.get('seed', '')}"), ""),
+            cell(r, "pressure"), cell(r, "phi_minus_phi_J"), cell(r, "G0"),
+            cell(r, "sigma_y", "sigma_y_err"),
+            (format_value(step) if step else "—", "num"),
+            cell(r, "gamma_y"), cell(r, "gamma0_over_gamma_y"),
+            (_esc(r.get("status", "")) if r.get("status") != "ok" else "", "note"),
+        ])  # fmt: skip
+    return (
+        "<p>The packing of every φ of the series (p, φ − φ_J, G₀ and σ_y depend on the packing "
+        "alone, not on b*): p is its virial pressure, φ_J that of the seed's p(φ) fit, G₀ = "
+        "G′(ω = 10⁻⁷) of the linear response, σ_y the mean AQS wall stress over γ ≥ 0.5 (error "
+        "from 10 block means) at the strain step δγ given, γ_y = σ_y/G₀ and γ₀ = A/L_y.  “—”: "
+        "not computed in this preset.</p>" + _table(header, body, "state-points")
+    )
+
+
 def _timings(results: dict[str, Any]) -> str:
     t = results["timings"]
     e = results["engine"]
@@ -506,6 +537,9 @@ def render_report(results: dict[str, Any], base: Path, study_html: str | None = 
             "<h2>The γ̇ → 0 limit: quasistatic shear and the distance to jamming</h2>",
             _quasistatic(results["quasistatic"]),
         ]
+    if results.get("state_points"):
+        parts += ["<h2>Every state point: p, φ − φ_J, G₀, σ_y</h2>",
+                  _state_points(results["state_points"])]  # fmt: skip
     if study_html:
         parts += [
             "<h2>What controls the low-frequency phase and γ̇_c: the phase study</h2>",

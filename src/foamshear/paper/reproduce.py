@@ -133,6 +133,9 @@ class Preset:
         the file; 0: not run), and its yield stress beside the reference flow curve.
     jamming_phis : tuple of float
         Packing fractions of the pressure scan of the seed that gives φ_J (empty: none).
+    state_aqs_strain_step, state_aqs_max_strain : float
+        AQS of the packing of every other φ of the series, δγ to γ_max (0: not run); their σ_y
+        joins p, φ − φ_J and G₀ in the state-point table.
     """
 
     name: str
@@ -160,6 +163,8 @@ class Preset:
     aqs_strain_step: float = 0.0
     aqs_max_strain: float = 0.0
     jamming_phis: tuple[float, ...] = ()
+    state_aqs_strain_step: float = 0.0
+    state_aqs_max_strain: float = 0.0
 
     def series(self) -> list[tuple[float, float]]:
         """The (φ, b*) series: b* at φ_ref, then φ at b*_ref (the reference once)."""
@@ -202,6 +207,9 @@ class Preset:
              f" to strain {self.aqs_max_strain:g}; p(phi) at {len(self.jamming_phis)} phi"]
             if self.aqs_strain_step > 0 else []
         )  # fmt: skip
+        if self.state_aqs_strain_step > 0:
+            step, top = self.state_aqs_strain_step, self.state_aqs_max_strain
+            aqs.append(f"  quasistatic shear of every other phi: strain step {step:g} to {top:g}")
         return [
             f"preset {self.name!r}: {self.description}",
             f"  N_t = {self.n_total} (paper 1280), seed {self.seed}, A = {self.amplitude} sigma",
@@ -261,6 +269,8 @@ class _Quasistatic(_Table):
     strain_step: float = Field(gt=0.0, le=0.1)
     max_strain: float = Field(gt=0.5)
     jamming_phis: tuple[float, ...] = ()
+    state_point_strain_step: float = Field(0.0, ge=0.0, le=0.1)
+    state_point_max_strain: float = Field(1.5, gt=0.5)
 
     @field_validator("jamming_phis")
     @classmethod
@@ -323,6 +333,8 @@ def preset_from_dict(raw: dict[str, Any], where: str = "preset") -> Preset:
         aqs_strain_step=f.quasistatic.strain_step if f.quasistatic else 0.0,
         aqs_max_strain=f.quasistatic.max_strain if f.quasistatic else 0.0,
         jamming_phis=f.quasistatic.jamming_phis if f.quasistatic else (),
+        state_aqs_strain_step=f.quasistatic.state_point_strain_step if f.quasistatic else 0.0,
+        state_aqs_max_strain=f.quasistatic.state_point_max_strain if f.quasistatic else 0.0,
     )
     try:
         preset.sweep_spec()  # the runs validate as a workflow specification
@@ -1030,6 +1042,9 @@ def reproduce(
         t0 = time.perf_counter()
         quasistatic = _quasistatic(out, ref_point, preset, ref, say)
         timings["quasistatic_s"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    state_points = _state_points(out, store, points, preset, quasistatic, say)
+    timings["state_points_s"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
     from foamshear.paper.figures import make_sweep_figures
@@ -1071,6 +1086,7 @@ def reproduce(
         "linear_response_curve": linear_result
         and {"omega": linear_result["omega"], "Delta": linear_result["Delta"]},
         **({"quasistatic": quasistatic} if quasistatic is not None else {}),
+        "state_points": state_points,
         "timings": timings,
         "history": _history(
             out / "results.json",
@@ -1247,6 +1263,66 @@ def _quasistatic(
             q["crossover_status"] = f"not determined: {exc}"
     q["status"] = "ok"
     return q
+
+
+def _state_points(
+    out: Path,
+    store: Store,
+    points: list[StatePoint],
+    preset: Preset,
+    q: dict[str, Any] | None,
+    say: Log,
+) -> list[dict[str, Any]]:
+    """p of the packing of every φ of the series; with the quasistatic part (``q`` ok) also
+    φ − φ_J (the seed's φ_J), G₀ = G′(ω = 10⁻⁷) of the linear response and σ_y: the reference
+    packing's from ``q``, every other one's from an AQS run at the preset's state-point step
+    (none when that is 0).  γ_y = σ_y/G₀ and γ₀/γ_y with γ₀ = A/L_y."""
+    from foamshear.analysis.yielding import QuasistaticCurve
+    from foamshear.model.packing import Packing
+    from foamshear.paper.yielding import aqs_record, static_modulus
+
+    ok = q is not None and q.get("status") == "ok"
+    run = {"strain_step": preset.state_aqs_strain_step,
+           "max_strain": preset.state_aqs_max_strain}  # fmt: skip
+    rows = []
+    seen: set[str] = set()
+    for p in sorted(points, key=lambda p: p.packing.phi):
+        if p.packing_key in seen:
+            continue
+        seen.add(p.packing_key)
+        pk = p.packing.model_dump()
+        row: dict[str, Any] = {"phi": float(pk["phi"]), "n_total": int(pk["n_total"]),
+                               "seed": int(pk["seed"])}  # fmt: skip
+        rows.append(row)
+        try:
+            packing = Packing.load(store.packing_dir(p.packing_key) / "packing.gsd")
+        except (OSError, ValueError) as exc:
+            row["status"] = f"no packing: {exc}"
+            continue
+        row.update(status="ok", pressure=float(packing.attrs["pressure"]), Ly=packing.ly)
+        if not ok:
+            continue
+        assert q is not None
+        if "phi_J" in q:
+            row.update(phi_J=q["phi_J"], phi_minus_phi_J=row["phi"] - q["phi_J"])
+        try:
+            row["G0"] = float(static_modulus(out / "quasistatic", packing, log=say)["G0"])
+            if math.isclose(row["phi"], preset.phi_ref):
+                row.update(sigma_y=q["yield_stress"], sigma_y_err=q["yield_stress_err"],
+                           aqs_strain_step=q["strain_step"])  # fmt: skip
+            elif run["strain_step"] > 0:
+                say(f"  quasistatic shear at phi = {row['phi']:g}: strain step "
+                    f"{run['strain_step']:g} to {run['max_strain']:g}")  # fmt: skip
+                qc = QuasistaticCurve().compute(aqs_record(out / "store", pk, run, log=say).dataset)
+                row.update(sigma_y=qc.yield_stress, sigma_y_err=qc.yield_stress_err,
+                           aqs_strain_step=run["strain_step"])  # fmt: skip
+        except (RuntimeError, ValueError) as exc:
+            row["status"] = f"not determined: {exc}"
+            continue
+        if row.get("sigma_y", 0) > 0 and row["G0"] > 0:
+            row["gamma_y"] = row["sigma_y"] / row["G0"]
+            row["gamma0_over_gamma_y"] = preset.amplitude / packing.ly / row["gamma_y"]
+    return rows
 
 
 def _linear_response(store: Store, point: StatePoint, preset: Preset) -> dict[str, Any] | None:
