@@ -113,6 +113,9 @@ def test_calibration_finds_the_point_whose_ratios_are_the_rafts():
     assert ref["omega_d_over_omega_c[c]"] == pytest.approx(rd)
     # the standard error of the seed mean (sd 2 %, 3 seeds) and ω_c's 10 %, in quadrature
     assert ref["omega_p_over_omega_c_err[c]"] == pytest.approx(rp * math.hypot(0.02 / 3**0.5, 0.1))
+    assert ref["omega_p_over_omega_d"] == pytest.approx(rp / rd)  # ω_c cancels
+    wp_wd, wp_wd_err = t["experiment"]["omega_p_over_omega_d"]
+    assert wp_wd == pytest.approx(exp.omega_p / exp.omega_d) and 0 < wp_wd_err < wp_wd
     raft = t["calibration"]["raft[c]"]
     assert raft["best"]["phi"] == 0.86 and raft["n_agree"] == 1
     assert raft["ranges"]["phi"] == (0.86, 0.86)

@@ -678,7 +678,8 @@ def calibration_table(
     dict
         ``points``: one row per (geometry, φ, b*) with the seed mean, standard deviation and
         count of ω_p, ω_d, n, G₀ and, per crossover, the ratios with the standard error of the
-        seed mean combined with the relative error of ω_c; ``calibration``: per geometry and
+        seed mean combined with the relative error of ω_c, and ω_p/ω_d (no ω_c: the raft's is
+        ``experiment["omega_p_over_omega_d"]``); ``calibration``: per geometry and
         crossover, `foamshear.experiment.calibration.calibrate` of those ratios against the
         raft's (`foamshear.paper.reference.experimental_ratios`) — best point, χ², the points
         within 1σ of both, and every point's z.
@@ -703,6 +704,11 @@ def calibration_table(
         for k in ("G0", "pressure", "omega_p", "n", "omega_d_01", "omega_d_005", "omega_s"):
             m, sd, n = _mean_std([r.get(k, math.nan) for r in rs])
             entry[k], entry[f"{k}_std"], entry[f"{k}_n"] = m, sd, n
+        # ω_p/ω_d needs no ω_c: standard errors of the two seed means in quadrature
+        rel = [entry[f"{w}_std"] / math.sqrt(entry[f"{w}_n"]) / entry[w]
+               if entry[f"{w}_n"] > 1 else math.nan for w in ("omega_p", omega_d_key)]  # fmt: skip
+        entry["omega_p_over_omega_d"] = entry["omega_p"] / entry[omega_d_key]
+        entry["omega_p_over_omega_d_err"] = abs(entry["omega_p_over_omega_d"]) * math.hypot(*rel)
         for name, (gc, gc_err) in crossovers.items():
             oc, rel_c = 2 * math.pi * gc, gc_err / gc
             for which, w in (("d", omega_d_key), ("p", "omega_p")):
@@ -740,9 +746,16 @@ def calibration_table(
                       for a, b, zd, zp, c in zip(t["phi"], t["damping"], t["z_d"], t["z_p"],
                                                  t["chi2"], strict=True)],
             }  # fmt: skip
+    wp_wd = exp.omega_p / exp.omega_d
+    wp_wd_err = wp_wd * math.hypot(exp.omega_p_err / exp.omega_p, exp.omega_d_err / exp.omega_d)
     return {"points": points, "calibration": calibration, "omega_d": omega_d_key,
             "experiment": {"omega_d_over_omega_c": list(exp.ratio("d")),
-                           "omega_p_over_omega_c": list(exp.ratio("p"))}}  # fmt: skip
+                           "omega_p_over_omega_c": list(exp.ratio("p")),
+                           "omega_p_over_omega_d": [wp_wd, wp_wd_err]}}  # fmt: skip
+
+
+#: What the names of `reference_crossovers` stand for (figure titles).
+CROSSOVER_LABELS = {"hb10": "(10σ_y/K)^(1/n)", "rule": "the 10 % rule"}
 
 
 def write_calibration_figure(path: Path, table: dict[str, Any], crossover: str) -> Path:
@@ -779,8 +792,10 @@ def write_calibration_figure(path: Path, table: dict[str, Any], crossover: str) 
                 ax.set_ylabel(f"ω_{which}/ω_c")
             ax.set_yscale("log")
     axes[0, 0].legend(fontsize=7)
-    fig.suptitle(f"linear response (A → 0), ω_c = 2π γ̇_c [{crossover}] of the paper geometry",
-                 fontsize=9)  # fmt: skip
+    name = CROSSOVER_LABELS.get(crossover, crossover)
+    title = (f"linear response (A → 0); ω_c = 2πγ̇_c, γ̇_c: {name} of the paper geometry's flow "
+             "curves (φ = 0.86, b* = 2), the same for every point")  # fmt: skip
+    fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
