@@ -57,6 +57,7 @@ def test_state_point_table_means_over_the_seeds_of_each_point():
         _row(1280, 0.86, 0, pressure=1e-3, G0=0.02, sigma_y=2e-4, aqs_strain_step=3e-4),
         _row(1280, 0.86, 1, pressure=3e-3, G0=0.04, sigma_y=4e-4, aqs_strain_step=1e-3),
         _row(1280, 0.86, 7, pressure=9.0),  # a seed the point does not use: left out
+        _row(1280, 0.86, 1, pressure=3e-3, G0=0.04),  # the same seed again, measured in steps
         _row(1280, 0.84, 0, status="unjammed", pressure=0.0, G0=0.0, sigma_y=0.0),
     ]
     pts = ((1280, 1.0, 0.86, (0, 1), "x"), (1280, 1.0, 0.84, (0,), "y"), (320, 1.0, 0.9, (0,), "z"))
@@ -65,7 +66,7 @@ def test_state_point_table_means_over_the_seeds_of_each_point():
     ref = t[0]
     assert ref["pressure"] == pytest.approx(2e-3)
     assert ref["pressure_std"] == pytest.approx(math.sqrt(2) * 1e-3)
-    assert ref["G0_n"] == 2 and ref["sigma_y_seeds"] == "0 1"
+    assert ref["G0_n"] == ref["pressure_n"] == 2 and ref["sigma_y_seeds"] == "0 1"
     assert ref["aqs_strain_step"] == "0.0003 0.001"
     assert math.isnan(ref["phi_J"]) and ref["phi_J_n"] == 0
     assert t[1]["unjammed"] == 1 and t[1]["pressure"] == 0.0

@@ -952,7 +952,14 @@ def state_point_table(
 ) -> list[dict[str, Any]]:
     """One row per state point of ``points``: mean, standard deviation over seeds and count of
     every `STATE_POINT_COLUMNS` quantity of ``seed_rows``, with the seeds measured for each and
-    the δγ of its σ_y."""
+    the δγ of its σ_y.  Several rows of one seed (a plan measures a seed in steps) are merged,
+    the later one's entries winning."""
+    merged: dict[tuple[int, float, float, int], dict[str, Any]] = {}
+    for r in seed_rows:
+        k = (int(r["n_total"]), round(float(r.get("aspect", 1.0)), 6), round(float(r["phi"]), 6),
+             int(r["seed"]))  # fmt: skip
+        merged[k] = {**merged.get(k, {}), **r}
+    seed_rows = list(merged.values())
     out = []
     for n_total, aspect, phi, seeds, used in points:
         rs = [r for r in seed_rows if r["n_total"] == n_total and math.isclose(r["phi"], phi)
@@ -1395,13 +1402,42 @@ def reference_crossovers(out: Path) -> dict[str, tuple[float, float]]:
     return out_
 
 
+def step_bias(out: Path) -> list[dict[str, Any]]:
+    """σ_y of `STATE_POINT_AQS_RUN` against `AQS_RUN` for every packing of the store that has
+    both: ``ratio`` = coarse/fine, with both block errors."""
+    from foamshear.analysis.yielding import QuasistaticCurve
+    from foamshear.engine.simulation import Run
+
+    runs: dict[str, dict[str, Any]] = {}
+    for f in sorted((Path(out) / "store" / "records").glob("*/params.json")):
+        d = json.loads(f.read_text())
+        if d.get("protocol") != "quasistatic" or not (f.parent / "run.nc").is_file():
+            continue
+        step = (d["run"]["strain_step"], d["run"]["max_strain"])
+        for name, want in (("coarse", STATE_POINT_AQS_RUN), ("fine", AQS_RUN)):
+            if step == (want["strain_step"], want["max_strain"]):
+                runs.setdefault(d["packing_key"], {"packing": d["packing"]})[name] = f.parent
+    rows = []
+    for r in runs.values():
+        if "coarse" not in r or "fine" not in r:
+            continue
+        c, f_ = (QuasistaticCurve().compute(Run.load(r[k]).dataset) for k in ("coarse", "fine"))
+        rows.append({**{k: r["packing"][k] for k in ("n_total", "aspect", "phi", "seed")},
+                     "sigma_y_coarse": c.yield_stress, "sigma_y_coarse_err": c.yield_stress_err,
+                     "sigma_y_fine": f_.yield_stress, "sigma_y_fine_err": f_.yield_stress_err,
+                     "ratio": c.yield_stress / f_.yield_stress})  # fmt: skip
+    return sorted(rows, key=lambda r: (r["n_total"], r["phi"], r["seed"]))
+
+
 def write_state_point_tables(out: Path, rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
-    """`state_point_table` of ``rows`` as ``OUT/tables/state_points``.csv|json, and the rows
-    per seed as ``state_point_seeds``; returns the table."""
+    """`state_point_table` of ``rows`` as ``OUT/tables/state_points``.csv|json, the rows per
+    seed as ``state_point_seeds`` and `step_bias` as ``state_point_step_bias``; returns the
+    table."""
     t = Path(out) / "tables"
     write_table(t / "state_point_seeds", rows)
     table = state_point_table(rows)
     write_table(t / "state_points", table)
+    write_table(t / "state_point_step_bias", step_bias(out))
     return table
 
 
