@@ -968,11 +968,11 @@ def state_point_table(
         row: dict[str, Any] = {"n_total": n_total, "aspect": aspect, "phi": phi,
                                "seeds_used": " ".join(map(str, seeds)), "used_by": used,
                                "unjammed": unjammed}  # fmt: skip
-        for k, _, _ in STATE_POINT_COLUMNS:
-            have = [r for r in rs if math.isfinite(r.get(k, math.nan))]
-            m, sd, n = _mean_std([r[k] for r in have])
-            row[k], row[f"{k}_std"], row[f"{k}_n"] = m, sd, n
-            row[f"{k}_seeds"] = " ".join(str(r["seed"]) for r in have)
+        for q, _, _ in STATE_POINT_COLUMNS:
+            have = [r for r in rs if math.isfinite(r.get(q, math.nan))]
+            m, sd, n = _mean_std([r[q] for r in have])
+            row[q], row[f"{q}_std"], row[f"{q}_n"] = m, sd, n
+            row[f"{q}_seeds"] = " ".join(str(r["seed"]) for r in have)
         steps = sorted({r["aqs_strain_step"] for r in rs if "aqs_strain_step" in r})
         row["aqs_strain_step"] = " ".join(f"{s:g}" for s in steps)
         out.append(row)
