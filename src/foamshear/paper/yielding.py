@@ -51,23 +51,42 @@ import numpy as np
 __all__ = [
     "COLLAPSE_PHIS",
     "COMMON_WINDOW",
+    "CROSSOVER_LABELS",
     "FLOW_TRANSIENT_STRAIN",
     "FLOW_TRANSIENT_TIME",
+    "GEOMETRIES",
     "PUBLISHED_EXPONENTS",
+    "STATE_POINTS",
+    "STATE_POINT_AQS_RUN",
+    "STATE_POINT_COLUMNS",
     "aqs_record",
+    "calibration_scan",
+    "calibration_series",
+    "calibration_table",
     "collapse_curves",
     "collapse_table",
     "flow_curve_down",
     "flow_points",
     "geometry_table",
+    "jamming_phis",
     "jamming_scan",
+    "merge_seed_rows",
     "must_show_table",
     "reach_cost",
+    "reference_crossovers",
     "seed_row",
+    "state_point_plan",
+    "state_point_seed",
+    "state_point_table",
+    "state_points",
     "static_modulus",
+    "step_bias",
     "summary_table",
     "tables",
+    "write_calibration",
+    "write_calibration_figure",
     "write_figures",
+    "write_state_point_tables",
     "write_table",
 ]
 
@@ -946,20 +965,26 @@ STATE_POINT_COLUMNS: tuple[tuple[str, str, str], ...] = (
 )
 
 
+def merge_seed_rows(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One row per (N_t, aspect, φ, seed): the rows of one seed merged in order, a later row's
+    entries winning."""
+    merged: dict[tuple[int, float, float, int], dict[str, Any]] = {}
+    for r in rows:
+        k = (int(r["n_total"]), round(float(r.get("aspect", 1.0)), 6), round(float(r["phi"]), 6),
+             int(r["seed"]))  # fmt: skip
+        merged[k] = {**merged.get(k, {}), **r}
+    return list(merged.values())
+
+
 def state_point_table(
     seed_rows: Sequence[dict[str, Any]],
     points: Sequence[tuple[int, float, float, tuple[int, ...], str]] = STATE_POINTS,
 ) -> list[dict[str, Any]]:
     """One row per state point of ``points``: mean, standard deviation over seeds and count of
     every `STATE_POINT_COLUMNS` quantity of ``seed_rows``, with the seeds measured for each and
-    the δγ of its σ_y.  Several rows of one seed (a plan measures a seed in steps) are merged,
-    the later one's entries winning."""
-    merged: dict[tuple[int, float, float, int], dict[str, Any]] = {}
-    for r in seed_rows:
-        k = (int(r["n_total"]), round(float(r.get("aspect", 1.0)), 6), round(float(r["phi"]), 6),
-             int(r["seed"]))  # fmt: skip
-        merged[k] = {**merged.get(k, {}), **r}
-    seed_rows = list(merged.values())
+    the δγ of its σ_y.  Several rows of one seed (a plan measures a seed in steps) are merged
+    (`merge_seed_rows`)."""
+    seed_rows = merge_seed_rows(seed_rows)
     out = []
     for n_total, aspect, phi, seeds, used in points:
         rs = [r for r in seed_rows if r["n_total"] == n_total and math.isclose(r["phi"], phi)
@@ -1434,7 +1459,7 @@ def write_state_point_tables(out: Path, rows: Sequence[dict[str, Any]]) -> list[
     seed as ``state_point_seeds`` and `step_bias` as ``state_point_step_bias``; returns the
     table."""
     t = Path(out) / "tables"
-    write_table(t / "state_point_seeds", rows)
+    write_table(t / "state_point_seeds", merge_seed_rows(rows))
     table = state_point_table(rows)
     write_table(t / "state_points", table)
     write_table(t / "state_point_step_bias", step_bias(out))
