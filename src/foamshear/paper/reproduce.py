@@ -168,9 +168,9 @@ class Preset:
 
     def series(self) -> list[tuple[float, float]]:
         """The (φ, b*) series: b* at φ_ref, then φ at b*_ref (the reference once)."""
-        out = [(self.phi_ref, b) for b in self.dampings]
-        out += [(p, self.damping_ref) for p in self.phis if (p, self.damping_ref) not in out]
-        return out
+        from foamshear.paper.yielding import series_of
+
+        return series_of(self.phi_ref, self.damping_ref, self.dampings, self.phis)
 
     def sweep_spec(self) -> SweepSpec:
         """The runs of this preset: two grids (b* at φ_ref, φ at b*_ref), both protocols."""

@@ -75,6 +75,7 @@ __all__ = [
     "reach_cost",
     "reference_crossovers",
     "seed_row",
+    "series_of",
     "state_point_plan",
     "state_point_seed",
     "state_point_table",
@@ -651,12 +652,25 @@ def geometry_table(
 GEOMETRIES = ("paper", "raft")
 
 
-def calibration_series(preset: str = "full") -> list[tuple[float, float]]:
-    """The (φ, b*) series of a `foamshear.paper.reproduce` preset (b* at its φ_ref, then φ at
-    its b*_ref)."""
-    from foamshear.paper.reproduce import load_preset
+def series_of(
+    phi_ref: float, damping_ref: float, dampings: Sequence[float], phis: Sequence[float]
+) -> list[tuple[float, float]]:
+    """The (φ, b*) series of a reproduction: b* at ``phi_ref``, then φ at ``damping_ref`` (the
+    reference once); `foamshear.paper.reproduce.Preset.series` is this rule."""
+    out = [(float(phi_ref), float(b)) for b in dampings]
+    out += [(float(p), float(damping_ref)) for p in phis if (p, damping_ref) not in out]
+    return out
 
-    return [(float(phi), float(b)) for phi, b in load_preset(preset).series()]
+
+def calibration_series(preset: str = "full") -> list[tuple[float, float]]:
+    """`series_of` the ``[series]`` table of a package preset (``paper/presets/<name>.toml``),
+    read as data: this module sits below `foamshear.paper.reproduce`, which imports it."""
+    import tomllib
+    from importlib.resources import files
+
+    text = files("foamshear.paper").joinpath("presets", f"{preset}.toml").read_text("utf-8")
+    t = tomllib.loads(text)["series"]
+    return series_of(t["phi_ref"], t["damping_ref"], t["dampings"], t["phis"])
 
 
 def calibration_scan(
@@ -849,6 +863,11 @@ STATE_POINTS: tuple[tuple[int, float, float, tuple[int, ...], str], ...] = (
     (1280, 0.5, 0.86, (0, 1, 2), "study aspect"),
     (1280, 2.0, 0.86, (0, 1, 2), "study aspect"),
     (5120, 1.0, 0.86, (0, 1, 2), "study size"),
+    (720, 1.0, 0.86, (0, 1, 2), "study finite size"),
+    (2880, 1.0, 0.86, (0, 1, 2), "study finite size"),
+    (11520, 1.0, 0.86, (0, 1, 2), "study finite size"),
+    (20480, 1.0, 0.86, (0, 1, 2), "study finite size"),
+    (23040, 1.0, 0.86, (0, 1, 2), "study finite size"),
 )
 #: The AQS run of a state point: a coarser step than `AQS_RUN` (its bias: docs/quasistatic.md).
 STATE_POINT_AQS_RUN = {"strain_step": 1e-3, "max_strain": 1.5}
