@@ -11,8 +11,10 @@ API entry.
 
 The phase study lives in ``docs/study.md`` and ``docs/study_assets/`` (where ``foamshear study``
 documents its rules), the γ̇ → 0 study in ``docs/quasistatic.md`` and ``docs/quasistatic_assets/``
-(written by ``python -m foamshear.paper.yielding``); the hook adds each to the site as the page
-of its name (`STUDY_PAGES`).
+(written by ``python -m foamshear.paper.yielding``), the mechanism of Δ < 0 and the amplitude
+sweeps in ``docs/mechanism.md`` and ``docs/mechanism_assets/`` (``studies/mechanism.py``,
+``python -m foamshear.paper.amplitude``); the hook adds each to the site as the page of its name
+(`STUDY_PAGES`).
 
 ``python docs/gen_api.py`` prints the public modules, one a line.
 """
@@ -312,7 +314,7 @@ def on_page_markdown(markdown: str, page: Any, config: Any, files: Any) -> str:
 
 
 #: Pages kept in ``docs/`` beside their assets folder ``<name>_assets/``.
-STUDY_PAGES = ("study", "quasistatic")
+STUDY_PAGES = ("study", "quasistatic", "mechanism")
 
 
 def on_files(files: Any, config: Any) -> Any:

@@ -66,6 +66,7 @@ nav:
   - The command line: cli.md
   - "The phase study: what controls Δ(ω) and γ̇_c": study.md
   - "The γ̇ → 0 limit: quasistatic shear, jamming, γ̇_c": quasistatic.md
+  - "Why the wall bins lead the drive, and where linearity ends": mechanism.md
   - How-to:
       - Use your own packing: howto/own-packing.md
       - Run a sweep on a cluster (SLURM): howto/cluster.md

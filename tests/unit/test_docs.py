@@ -185,7 +185,7 @@ def _docs_imports() -> list[tuple[str, str, str]]:
     """(page, module, name) of every ``from foamshear... import name`` in the pages' Python."""
     found = []
     pages = [*sorted((DOCS / "pages").rglob("*.md")), DOCS / "study.md", DOCS / "quasistatic.md",
-             ROOT / "README.md"]  # fmt: skip
+             DOCS / "mechanism.md", ROOT / "README.md"]  # fmt: skip
     for page in pages:
         text = page.read_text(encoding="utf-8")
         for block in re.findall(r"```python\n(.*?)```", text, re.S):
@@ -254,6 +254,13 @@ def test_site_builds_strict_with_every_page(tmp_path: Path) -> None:
     assert 'href="quasistatic.html"' in (site / "index.html").read_text(encoding="utf-8")
     images = re.findall(r'<img [^>]*src="([^"]+)"', aqs)
     assert len(images) >= 2
+    for src in images:
+        assert (site / src).is_file(), src
+    # And the mechanism of Δ < 0 with the amplitude sweeps (its Lissajous figures included).
+    mech = (site / "mechanism.html").read_text(encoding="utf-8")
+    assert 'href="mechanism.html"' in (site / "index.html").read_text(encoding="utf-8")
+    images = re.findall(r'<img [^>]*src="([^"]+)"', mech)
+    assert any("amplitude_lissajous" in src for src in images)
     for src in images:
         assert (site / src).is_file(), src
     for page in ("tutorial", "reproduce", "howto/own-packing", "howto/cluster", "howto/raft-video"):

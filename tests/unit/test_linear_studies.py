@@ -9,6 +9,7 @@ from typer.testing import CliRunner
 
 from foamshear.cli import app
 from foamshear.linear import (
+    NONLINEAR,
     amplitude_sweep,
     compare_time_domain,
     fit_continuum,
@@ -48,7 +49,17 @@ def test_amplitude_sweep_table_and_onsets(sweep):
     assert t["t1_events"].iloc[0] == 0
     # deviations grow with amplitude
     assert t["G_rel_diff"].iloc[-1] > t["G_rel_diff"].iloc[0]
-    names = {"contacts_any", "contacts", "t1", "harmonics", "phase", "modulus"}
+    names = {
+        "contacts_any",
+        "contacts",
+        "t1",
+        "harmonics",
+        "phase",
+        "modulus",
+        "dissipation",
+        "stress_drops",
+        "rearranged",
+    }
     assert set(sweep.onsets["criterion"]) == names
     for name in names:
         value = sweep.onset(name)
@@ -60,6 +71,33 @@ def test_amplitude_sweep_table_and_onsets(sweep):
     plt.close("all")
 
 
+def test_amplitude_sweep_energy_plasticity_columns(sweep):
+    """At A = 10⁻⁴σ the run is linear: the energy it dissipates per cycle is π G″_lr γ₀² (the
+    engine's accumulator and ∮Σ dγ of the samples alike, to 1 %), nothing rearranges, no stress
+    drops; at 0.3σ (γ₀ = 1.8 %) it is not."""
+    t = sweep.table
+    assert set(NONLINEAR) <= set(t)
+    small, large = t.iloc[0], t.iloc[-1]
+    assert small["gamma0"] == pytest.approx(1e-4 / sweep.points[0].series.attrs["Ly"])
+    assert small["W_ratio"] == pytest.approx(1.0, abs=0.01)
+    assert small["D_ratio"] == pytest.approx(1.0, abs=0.01)
+    # the engine's energy balance over whole cycles: W_wall = D + ΔE_el + ΔE_kin
+    assert small["energy_balance"] < 1e-3 and large["energy_balance"] < 1e-3
+    assert small["W_quadrature"] < 1e-3
+    assert small["stress_drops"] == 0
+    assert small["d2min_max"] < 1e-6
+    assert small["rearranged_per_cycle"] == 0
+    assert small["contacts_irreversible_fraction"] == 0
+    assert abs(large["W_ratio"] - 1.0) > 0.05
+    assert large["d2min_max"] > 1e3 * small["d2min_max"]
+    assert large["contacts_changed_fraction"] > small["contacts_changed_fraction"]
+    # the series of each point: the loop of the measured cycles and the per-cycle energies
+    s0 = sweep.points[0].series
+    assert s0.sizes["time"] == 2 * 32 and s0.sizes["cycle"] == 2 and s0.sizes["period"] == 2
+    assert s0.sizes["log_row"] == (2 + 2) * 32 + 1
+    np.testing.assert_allclose(s0["W_cycle"].mean(), small["W_cycle"])
+
+
 @pytest.mark.parametrize(
     ("kwargs", "name"),
     [
@@ -67,6 +105,8 @@ def test_amplitude_sweep_table_and_onsets(sweep):
         ({"omega": 0.1, "amplitudes": []}, "amplitudes"),
         ({"omega": 0.1, "amplitudes": [0.1], "phase_tolerance": 0.0}, "phase_tolerance"),
         ({"omega": 0.1, "amplitudes": [0.1], "n_phase": 8}, "n_phase"),
+        ({"omega": 0.1, "amplitudes": [0.1], "cycles": 1}, "cycles"),
+        ({"omega": 0.1, "amplitudes": [0.1], "drop_threshold": -1.0}, "drop_threshold"),
     ],
 )
 def test_amplitude_sweep_bad_input(packing, kwargs, name):

@@ -188,3 +188,88 @@ def test_report_has_the_quasistatic_section_when_the_results_have_it(tmp_path) -
     assert "0.00019 ± 6e-06" in text and "no point is that low" in text
     results["quasistatic"] = {"status": "not determined: boom"}
     assert "not determined: boom" in render_report(results, tmp_path)
+
+
+def test_report_has_the_amplitude_section_when_the_results_have_it(tmp_path) -> None:
+    results = _results("figures/none.png")
+    assert "Where linearity ends" not in render_report(results, tmp_path)
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [0, 1])
+    (tmp_path / "amplitude").mkdir()
+    fig.savefig(tmp_path / "amplitude" / "amplitude_lissajous.png")
+    plt.close(fig)
+    row = {
+        "phi": 0.86,
+        "seeds": 3,
+        "gamma0": 4.1e-4,
+        "gamma_ratio": 0.047,
+        "W_ratio": 1.002,
+        "W_ratio_std": 0.004,
+        "ratio3": 0.001,
+        "ratio5": 0.0005,
+        "G_storage_ratio": 1.0,
+        "G_loss_ratio": 1.0,
+        "contacts_changed_fraction": 0.0,
+        "stress_drops_per_cycle": 0.0,
+        "rearranged_nonrattler_per_cycle": 0.0,
+        "t1_per_cycle": 0.0,
+    }
+    results["amplitude"] = {
+        "setup": {
+            "omega": 0.005,
+            "n_total": 1280,
+            "damping": 2.0,
+            "cycles": 3,
+            "transient_cycles": 2,
+            "n_phase": 256,
+            "drop_threshold": 0.01,
+            "d2min_threshold": 0.1,
+        },
+        "rules": {"dissipation": 0.05, "harmonics": 0.05, "modulus": 0.05},
+        "rows": [
+            {**row, "amplitude": 0.02, "seeds_linear": 3},
+            {
+                **row,
+                "amplitude": 0.8,
+                "seeds_linear": 0,
+                "W_ratio": 0.61,
+                "stress_drops_per_cycle": 0.3,
+                "stress_drops_per_cycle_std": 0.6,
+            },
+        ],
+        "yield": [
+            {
+                "phi": 0.86,
+                "seeds": 3,
+                "sigma_y": 1.77e-4,
+                "sigma_y_std": 9e-6,
+                "G0": 0.021,
+                "G0_std": 0.003,
+                "gamma_y": 0.0088,
+                "gamma_y_std": 0.0017,
+                "source": "AQS <δγ = 3e-4>",
+            }
+        ],
+        "verdict": [
+            {
+                "phi": 0.86,
+                "largest_linear_amplitude": 0.02,
+                "linear_at_top": False,
+                "top_amplitude": 0.8,
+                "top_seeds": 3,
+                "top_seeds_linear": 0,
+                "top_failing_rules": ["linear_dissipation", "no_rearrangement"],
+            }
+        ],
+        "figures": ["amplitude/amplitude_lissajous.png", "amplitude/missing.png"],
+    }
+    text = render_report(results, tmp_path)
+    assert "Where linearity ends: amplitude sweeps" in text
+    assert "0.61" in text and "0.3 ± 0.6" in text and "1 ± 0.004" in text
+    assert "A = 0.8σ is outside the linear regime (0 of 3 seeds linear" in text
+    assert "linear_dissipation, no_rearrangement" in text
+    assert "every amplitude up to A = 0.02σ" in text
+    assert "AQS &lt;δγ = 3e-4&gt;" in text  # escaped
+    assert text.count('<figure id="amplitude_lissajous">') == 1 and "missing.png" not in text
+    results["amplitude"] = {"status": "not run <here>"}
+    assert "not run &lt;here&gt;" in render_report(results, tmp_path)

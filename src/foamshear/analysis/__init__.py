@@ -13,12 +13,16 @@ returns the matplotlib Axes.
 `FlowCurve`        Σ(γ̇) of steady runs, γ̇_c by the 10 % rule, Herschel–Bulkley fit
 `Moduli`           G'(ω), G''(ω) and the harmonic content of the wall stress
 =================  ===============================================================
+
+Beyond the linear regime (`foamshear.analysis.nonlinear`): `dissipated_per_cycle` (∮Σ dγ of
+every cycle) and `stress_drops` (abrupt drops of the wall stress beyond its smooth part).
 """
 
 from foamshear.analysis._base import NotComputedError
 from foamshear.analysis.crossovers import PhaseCrossover, broken_power_law
 from foamshear.analysis.flowcurve import FlowCurve, block_average, herschel_bulkley
 from foamshear.analysis.moduli import Moduli
+from foamshear.analysis.nonlinear import StressDrops, dissipated_per_cycle, stress_drops
 from foamshear.analysis.phase import LocalPhase, TotalPhase
 from foamshear.analysis.profiles import ProfileShape, VelocityProfile
 
@@ -29,9 +33,12 @@ __all__ = [
     "NotComputedError",
     "PhaseCrossover",
     "ProfileShape",
+    "StressDrops",
     "TotalPhase",
     "VelocityProfile",
     "block_average",
     "broken_power_law",
+    "dissipated_per_cycle",
     "herschel_bulkley",
+    "stress_drops",
 ]

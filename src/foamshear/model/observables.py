@@ -1,4 +1,4 @@
-"""Observables of a configuration: bins, stress, T1 (neighbour-exchange) events.
+"""Observables of a configuration: bins, stress, contacts, T1 (neighbour-exchange) events.
 
 T1 events (definition used throughout foamshear)
 ------------------------------------------------
@@ -20,7 +20,14 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
-__all__ = ["Bins", "count_t1_events", "make_bins", "wall_shear_stress"]
+__all__ = [
+    "Bins",
+    "contact_pairs",
+    "count_t1_events",
+    "make_bins",
+    "rattlers",
+    "wall_shear_stress",
+]
 
 
 @dataclass(frozen=True)
@@ -92,6 +99,96 @@ def _neighbour_sets(
         out.setdefault(int(i), set()).add(int(j))
         out.setdefault(int(j), set()).add(int(i))
     return out
+
+
+def contact_pairs(
+    positions: NDArray[np.float64],
+    diameters: NDArray[np.float64],
+    lx: float,
+    wall: NDArray[np.bool_],
+) -> NDArray[np.int64]:
+    """The contacts of a configuration, as sorted integer codes i·N + j (i < j).
+
+    A contact is an overlapping pair, r_ij < σ_ij = (σ_i + σ_j)/2, with at least one interior
+    bubble (wall–wall pairs left out), periodic in x with period ``lx``, open in y: the pairs
+    the engine counts in ``n_contacts`` and `foamshear.linear.response.contacts` lists for the
+    static packing.  Codes of two configurations of the same packing compare with
+    `numpy.setdiff1d` and `numpy.intersect1d`.
+
+    Parameters
+    ----------
+    positions : ndarray of shape (N, 2)
+        Positions [σ] (x wrapped or not).
+    diameters : ndarray of shape (N,)
+        Diameters [σ].
+    lx : float
+        Period in x [σ].
+    wall : ndarray of shape (N,), bool
+        The wall bubbles.
+
+    Returns
+    -------
+    ndarray of int64
+        Sorted codes i·N + j of the contacts.
+    """
+    pos = np.asarray(positions, dtype=float)
+    diam = np.asarray(diameters, dtype=float)
+    n = pos.shape[0]
+    wrapped = np.column_stack([pos[:, 0] % lx, pos[:, 1] - pos[:, 1].min()])
+    span = float(wrapped[:, 1].max()) + 2 * float(diam.max()) + 1.0
+    tree = cKDTree(wrapped, boxsize=[lx, 4 * span])
+    pairs = tree.query_pairs(float(diam.max()), output_type="ndarray").astype(np.int64)
+    if pairs.size == 0:
+        return np.zeros(0, np.int64)
+    pairs.sort(axis=1)
+    i, j = pairs[:, 0], pairs[:, 1]
+    d = wrapped[i] - wrapped[j]
+    d[:, 0] -= lx * np.rint(d[:, 0] / lx)
+    r = np.hypot(d[:, 0], d[:, 1])
+    keep = (r < 0.5 * (diam[i] + diam[j])) & ~(wall[i] & wall[j])
+    return np.sort(i[keep] * n + j[keep])
+
+
+def rattlers(
+    positions: NDArray[np.float64],
+    diameters: NDArray[np.float64],
+    lx: float,
+    interior: NDArray[np.bool_],
+    dimension: int = 2,
+) -> NDArray[np.bool_]:
+    """The rattlers of a configuration: interior bubbles with fewer than d + 1 contacts
+    (`contact_pairs`, wall contacts included), removed iteratively (a bubble whose contacts
+    are rattlers is one too).
+
+    Parameters
+    ----------
+    positions : ndarray of shape (N, 2)
+        Positions [σ].
+    diameters : ndarray of shape (N,)
+        Diameters [σ].
+    lx : float
+        Period in x [σ].
+    interior : ndarray of shape (N,), bool
+        The interior bubbles (the others are wall bubbles, never rattlers).
+    dimension : int
+        d (2: a disk needs three contacts to be held).
+
+    Returns
+    -------
+    ndarray of shape (N,), bool
+    """
+    inner = np.asarray(interior, dtype=bool)
+    n = inner.size
+    codes = contact_pairs(positions, diameters, lx, ~inner)
+    i, j = codes // n, codes % n
+    active = np.ones(n, bool)
+    while True:
+        keep = active[i] & active[j]
+        z = np.bincount(np.concatenate([i[keep], j[keep]]), minlength=n)
+        drop = active & inner & (z < dimension + 1)
+        if not np.any(drop):
+            return np.asarray(inner & ~active)
+        active &= ~drop
 
 
 def _pair_ratio(

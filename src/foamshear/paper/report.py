@@ -25,7 +25,7 @@ from typing import Any
 
 from foamshear.paper.reference import AGREES, DISAGREES, UNDETERMINED
 
-__all__ = ["format_value", "render_report", "write_report"]
+__all__ = ["AMPLITUDE_CAPTIONS", "format_value", "render_report", "write_report"]
 
 _CSS = """
 body { font-family: "DejaVu Serif", Georgia, serif; max-width: 1200px; margin: 2em auto;
@@ -374,6 +374,159 @@ def _quasistatic(q: dict[str, Any]) -> str:
     )
 
 
+#: The columns of the amplitude-sweep section: (key of a summary row, header, digits).
+_AMPLITUDE_COLUMNS = (
+    ("gamma0", "γ₀ = A/L_y", 3),
+    ("gamma_ratio", "γ₀/γ_y", 2),
+    ("W_ratio", "∮Σdγ / πG″_lr γ₀²", 3),
+    ("ratio3", "|W₃|/|W₁|", 2),
+    ("ratio5", "|W₅|/|W₁|", 2),
+    ("G_storage_ratio", "G′/G′_lr", 3),
+    ("G_loss_ratio", "G″/G″_lr", 3),
+    ("contacts_changed_fraction", "contacts changed", 2),
+    ("contacts_irreversible_fraction", "changed after a period", 2),
+    ("stress_drops_per_cycle", "stress drops / cycle", 2),
+    ("Delta_diff", "Δ_td − Δ_lr (rad)", 2),
+    ("rearranged_nonrattler_per_cycle", "non-rattlers D²_min > 0.1σ² / cycle", 2),
+    ("t1_per_cycle", "T1 / cycle", 2),
+)
+
+
+def _spread(value: Any, std: Any, digits: int) -> str:
+    """``mean ± std`` over seeds (a spread, not an error: never "undetermined"), or "—"."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return "—"
+    if not math.isfinite(v):
+        return "—"
+    try:
+        e = float(std)
+    except (TypeError, ValueError):
+        e = math.nan
+    text = f"{v:.{digits}g}"
+    return f"{text} ± {e:.1g}" if math.isfinite(e) and e > 1e-9 * abs(v) else text
+
+
+def _whole(value: Any) -> str:
+    """An integer setting (stored as a float by JSON or NetCDF) as an integer."""
+    try:
+        return str(round(float(value)))
+    except (TypeError, ValueError):
+        return "—"
+
+
+def _amplitude(a: dict[str, Any], base: Path) -> str:
+    """Where linearity ends: the amplitude sweeps of `foamshear.paper.amplitude` (an addition).
+
+    ``a`` is that study's ``summary.json``; its figure paths are relative to ``base``.
+    """
+    if a.get("status", "ok") != "ok":
+        return f"<p>{_esc(a.get('status'))}</p>"
+    st = a.get("setup", {})
+    rules = a.get("rules", {})
+    parts = [
+        "<p>Time-domain runs of the bubble model at ω = "
+        f"{_esc(format_value(st.get('omega')))}/τ (N_t = {_whole(st.get('n_total'))}, b* = "
+        f"{_esc(format_value(st.get('damping')))}, {_whole(st.get('transient_cycles'))} transient "
+        f"+ {_whole(st.get('cycles'))} measured cycles, {_whole(st.get('n_phase'))} samples per "
+        "period) at amplitudes A, each against the exact linear response of the same packing "
+        "at the same ω; the strain amplitude γ₀ = A/L_y beside the yield strain γ_y = σ_y/G₀ "
+        "(σ_y from quasistatic shear, G₀ from the linear response).  A run is linear when "
+        f"|W/πG″_lr γ₀² − 1| ≤ {_esc(format_value(rules.get('dissipation')))}, "
+        f"max(|W₃|, |W₅|)/|W₁| ≤ {_esc(format_value(rules.get('harmonics')))}, "
+        f"|G* − G*_lr|/|G*_lr| ≤ {_esc(format_value(rules.get('modulus')))}, and it has no "
+        f"stress drop (θ = {_esc(format_value(st.get('drop_threshold')))} of γ₀|G*_lr| between "
+        f"samples, one-sample spikes removed), no non-rattler bubble with D²_min > "
+        f"{_esc(format_value(st.get('d2min_threshold')))}σ² over a period and no T1 event.  "
+        "Mean ± standard deviation over seeds; these numbers are an addition, not the "
+        "reproduction.</p>",
+    ]
+    yrows = [
+        [
+            (_esc(format_value(y.get("phi"))), "num"),
+            (_esc(y.get("seeds")), "num"),
+            (format_value(y.get("sigma_y"), y.get("sigma_y_std")), "num"),
+            (format_value(y.get("G0"), y.get("G0_std")), "num"),
+            (format_value(y.get("gamma_y"), y.get("gamma_y_std")), "num"),
+            (_esc(y.get("source", "")), "note"),
+        ]
+        for y in a.get("yield", [])
+    ]
+    parts.append(
+        _table(
+            ["φ", "seeds", "σ_y (ε/σ²)", "G₀ (ε/σ²)", "γ_y = σ_y/G₀", "σ_y from"],
+            yrows,
+            "amplitude-yield",
+        )
+    )
+    rows = []
+    for r in a.get("rows", []):
+        cells = [
+            (_esc(format_value(r.get("phi"))), "num"),
+            (_esc(format_value(r.get("amplitude"))), "num"),
+            (_esc(f"{r.get('seeds_linear')}/{r.get('seeds')}"), "num"),
+        ]
+        for key, _, digits in _AMPLITUDE_COLUMNS:
+            cells.append((_esc(_spread(r.get(key), r.get(key + "_std"), digits)), "num"))
+        rows.append(cells)
+    parts.append(
+        _table(
+            ["φ", "A (σ)", "linear seeds", *[h for _, h, _ in _AMPLITUDE_COLUMNS]],
+            rows,
+            "amplitude",
+        )
+    )
+    verdict = []
+    for v in a.get("verdict", []):
+        top = format_value(v.get("top_amplitude"))
+        if v.get("linear_at_top"):
+            text = f"A = {top}σ is inside the linear regime in every seed."
+        else:
+            failing = ", ".join(v.get("top_failing_rules") or []) or "not run"
+            text = (
+                f"A = {top}σ is outside the linear regime ({_esc(v.get('top_seeds_linear'))}"
+                f" of {_esc(v.get('top_seeds'))} seeds linear; failing: {failing})."
+            )
+        largest = format_value(v.get("largest_linear_amplitude"))
+        upto = (
+            "Not linear in every seed at the smallest amplitude."
+            if largest == "—"
+            else f"Linear in every seed at every amplitude up to A = {largest}σ."
+        )
+        verdict.append(
+            f"<li>φ = {_esc(format_value(v.get('phi')))}: {_esc(text)}  {_esc(upto)}</li>"
+        )
+    if verdict:
+        parts.append("<ul>" + "".join(verdict) + "</ul>")
+    for rel in a.get("figures", []):
+        p = base / rel
+        if p.suffix == ".png" and p.is_file():
+            parts.append(_figure(p, AMPLITUDE_CAPTIONS.get(p.stem, p.stem)))
+    return "".join(parts)
+
+
+#: Captions of the amplitude-sweep figures, by file stem.
+AMPLITUDE_CAPTIONS = {
+    "amplitude_lissajous": "Wall stress against strain over the last measured cycle, one seed "
+    "per φ, the cycle's mean stress (the packing's frozen-in shear stress, the same at every A) "
+    "taken off, normalised by the strain amplitude γ₀ and the linear response's stress "
+    "amplitude Σ₀ = γ₀|G*_lr|; one colour per amplitude (legend), the linear response's "
+    "ellipse as a black dashed line (“linear response”).",
+    "amplitude_sweep": "Against γ₀/γ_y, mean ± std over seeds, one colour and marker per φ "
+    "(legend): (a) energy dissipated per cycle over πG″_lr γ₀², from the wall stress (filled) "
+    "and from the engine's accumulator (open), the grey band (“±5 % (linear rule)”); (b) "
+    "|W₃|/|W₁| (filled) and |W₅|/|W₁| (open) of the wall stress; (c) G′ (filled) and G″ (open) "
+    "of the first harmonic over the linear response's; (d) Δ_td − Δ_lr, the time-domain total "
+    "phase shift against the linear response's, seed by seed; (e) static contacts that change "
+    "during the measured cycles (filled) and after a whole period (open); (f) D²_min between "
+    "configurations one period apart, the largest of the non-rattlers (filled) and the mean "
+    "(open); (g) bubbles with D²_min > 0.1σ² per cycle, non-rattlers (filled) and rattlers "
+    "included (open); (h) T1 events and (i) stress drops per cycle.  Red dashed line "
+    "(“γ₀ = γ_y”): the yield strain.",
+}
+
+
 def _timings(results: dict[str, Any]) -> str:
     t = results["timings"]
     e = results["engine"]
@@ -505,6 +658,11 @@ def render_report(results: dict[str, Any], base: Path, study_html: str | None = 
         parts += [
             "<h2>The γ̇ → 0 limit: quasistatic shear and the distance to jamming</h2>",
             _quasistatic(results["quasistatic"]),
+        ]
+    if results.get("amplitude"):
+        parts += [
+            "<h2>Where linearity ends: amplitude sweeps against the linear response</h2>",
+            _amplitude(results["amplitude"], base),
         ]
     if study_html:
         parts += [

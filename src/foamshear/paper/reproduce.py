@@ -1039,6 +1039,9 @@ def reproduce(
     )
     timings["figures_s"] = time.perf_counter() - t0
 
+    from foamshear.paper.amplitude import report_section
+
+    amplitude = report_section(out / "amplitude", out)  # the amplitude study, if it was run there
     engine = _engine_timings(store, points)
     timings["total_s"] = time.perf_counter() - t_start
     results: dict[str, Any] = {
@@ -1071,6 +1074,7 @@ def reproduce(
         "linear_response_curve": linear_result
         and {"omega": linear_result["omega"], "Delta": linear_result["Delta"]},
         **({"quasistatic": quasistatic} if quasistatic is not None else {}),
+        **({"amplitude": amplitude} if amplitude is not None else {}),
         "timings": timings,
         "history": _history(
             out / "results.json",
