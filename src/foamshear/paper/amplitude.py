@@ -10,7 +10,8 @@ apart and T1 events.  Beside each strain amplitude γ₀ = A/L_y stands the yiel
 γ_y = σ_y/G₀ of the same packings: σ_y from athermal quasistatic shear (AQS), G₀ = G′(ω = 10⁻⁷)
 of the linear response.
 
-Everything is resumable (each piece is skipped when its file exists)::
+``python -m foamshear.paper.amplitude --out OUT [--stage compute|analyze] [--assets DIR]`` runs
+it; everything is resumable (each piece is skipped when its file exists)::
 
     OUT/packings/N1280_phi{φ:.3f}_s{seed}.gsd     the packings (`make_packing`, reused)
     OUT/linear/phi{φ:.3f}_s{seed}.json            G* at ω, Δ_lr, G₀ of the linear response
@@ -21,11 +22,13 @@ Everything is resumable (each piece is skipped when its file exists)::
     OUT/aqs/phi{φ:.3f}_s{seed}.json               σ_y of an AQS record and its CPU time
     OUT/tables/, OUT/figures/                     the tables and figures of the docs page
 
-Rules, fixed before the runs:
+Rules, fixed before the runs (but for the spike filter of the stress drops,
+`foamshear.analysis.nonlinear`, added when the first runs showed one-sample spikes of the wall
+stress; the drop and D²_min columns are measured again from the stored series by `collect`):
 
-* ω = `OMEGA` = 0.005/τ: below the zero ω₀ ≈ 0.008 of Δ(ω) of the linear response at every
-  φ here, Δ_lr(ω) < 0 for every seed (−0.09 … −0.22 rad at φ = 0.86–0.90), and the cheapest
-  such ω (T = 1257 τ, 8.9 × 10⁴ Gear steps per period).
+* ω = `OMEGA` = 0.005/τ: below the zero ω₀ ≈ 0.008 of Δ(ω) of the linear response, Δ_lr(ω) < 0
+  for every seed here (−0.05 … −0.20 rad), and the cheapest such ω (T = 1257 τ, 8.9 × 10⁴ Gear
+  steps per period).
 * `TRANSIENT_CYCLES` = 2 cycles discarded, `CYCLES` = 3 measured, `N_PHASE` = 256 samples per
   period (Δt = 4.9 τ).
 * Linear regime at an amplitude, for one run: |W/(π G″_lr γ₀²) − 1| ≤ 5 %, max(|W₃|, |W₅|)/|W₁|
@@ -58,6 +61,7 @@ __all__ = [
     "AQS_RUN",
     "CONTROL_AMPLITUDES",
     "CYCLES",
+    "DROP_SENSITIVITY",
     "LINEAR_RULES",
     "N_PHASE",
     "OMEGA",
@@ -70,11 +74,13 @@ __all__ = [
     "compute",
     "linear_reference",
     "linear_verdict",
+    "markdown_table",
     "report_section",
     "run_point",
     "summary_rows",
     "write_figures",
     "write_tables",
+    "yield_rows",
     "yield_strain",
 ]
 
@@ -104,8 +110,6 @@ PAPER_SYSTEM_AQS = {
     1: (1.68244e-4, 5.19555e-6, 0.0203094),
     2: (1.76958e-4, 7.70807e-6, 0.0240868),
 }
-#: D²_min [σ²] of a rearranged bubble (the AQS events' threshold).
-D2MIN_THRESHOLD = 0.1
 #: Other thresholds θ at which the stress drops are counted too (the table's sensitivity).
 DROP_SENSITIVITY = (0.03, 0.1)
 #: The bounds of the linear regime (module docstring).
@@ -920,6 +924,8 @@ def write_figures(out: Path, folder: Path, seed: int = 0) -> list[Path]:
     import matplotlib.pyplot as plt
     import xarray as xr
 
+    from foamshear.engine.quasistatic import D2MIN_REARRANGED
+
     out, folder = Path(out), Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     rows = collect(out)
@@ -1065,7 +1071,7 @@ def write_figures(out: Path, folder: Path, seed: int = 0) -> list[Path]:
     a_c.set_yscale("symlog", linthresh=1e-3)
     a_c.set_ylim(bottom=0)
     a_c.set_ylabel("changed contacts / static contacts")
-    a_m.axhline(D2MIN_THRESHOLD, color="k", lw=0.6, ls="--", label=r"$0.1\sigma^2$")
+    a_m.axhline(D2MIN_REARRANGED, color="k", lw=0.6, ls="--", label=r"$0.1\sigma^2$")
     a_m.set_yscale("log")
     a_m.set_ylabel(r"$D^2_{\min}$ one period apart [$\sigma^2$]")
     a_r.set_ylim(bottom=0)
