@@ -1054,6 +1054,9 @@ def reproduce(
     )
     timings["figures_s"] = time.perf_counter() - t0
 
+    from foamshear.paper.amplitude import report_section
+
+    amplitude = report_section(out / "amplitude", out)  # the amplitude study, if it was run there
     engine = _engine_timings(store, points)
     timings["total_s"] = time.perf_counter() - t_start
     results: dict[str, Any] = {
@@ -1087,6 +1090,7 @@ def reproduce(
         and {"omega": linear_result["omega"], "Delta": linear_result["Delta"]},
         **({"quasistatic": quasistatic} if quasistatic is not None else {}),
         "state_points": state_points,
+        **({"amplitude": amplitude} if amplitude is not None else {}),
         "timings": timings,
         "history": _history(
             out / "results.json",
