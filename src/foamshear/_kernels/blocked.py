@@ -30,6 +30,7 @@ import numpy as np
 from numba import njit, prange
 
 from ._flags import FASTMATH
+from .fire import ALPHA0, F_ALPHA, F_DEC, F_INC, N_MIN, fire_setup
 from .forces import INTERIOR, pair_forces, pair_stress_sums
 from .integrate import (
     BLOWUP_PAIR_ENERGY,
@@ -47,7 +48,7 @@ from .integrate import (
 from .neighbors import build_pairs, max_displacement2
 from .potentials import RESERVOIR
 from .sampling import bin_stats
-from .structs import FIXED, FireResult, Observables, PairList, Params, State
+from .structs import FireResult, Observables, PairList
 
 __all__ = [
     "CHUNK",
@@ -506,20 +507,12 @@ def _fire_norms(force, vel):
 @njit(cache=True)
 def fire_minimize_blocked(pos, diam, fire):
     """``fire.fire_minimize`` with the threaded kernels; the same arguments and result."""
-    n = pos.shape[0]
-    empty = np.zeros(0, np.uint32)
-    no_history = np.zeros((0, 2))
-    movers = np.arange(n)
-    vel = np.zeros((n, 2))
-    force = np.zeros((n, 2))
-    state = State(
-        pos, vel, force, no_history, no_history, no_history, no_history,
-        pos, diam, np.ones(n, np.int8), n, empty, empty,
-    )  # fmt: skip
-    params = Params(fire.dt0, 1.0, 0.0, 0, fire.lx, 1.0, fire.hy, fire.skin, FIXED, 0.0, 0.0)
+    state, params, movers = fire_setup(pos, diam, fire)
+    vel = state.vel
+    force = state.force
     ftol = fire.ftol
     dt_max = fire.dt_max
-    alpha0 = 0.1
+    alpha0 = ALPHA0
     alpha = alpha0
     dt = fire.dt0
     since_neg = 0
@@ -537,12 +530,12 @@ def fire_minimize_blocked(pos, diam, fire):
             scale = alpha * math.sqrt(vv) / fnorm if fnorm > 0.0 else 0.0
             _fire_update(pos, vel, force, alpha, scale, False, dt, dt)
             since_neg += 1
-            if since_neg > 5:
-                dt = min(dt * 1.1, dt_max)
-                alpha *= 0.99
+            if since_neg > N_MIN:
+                dt = min(dt * F_INC, dt_max)
+                alpha *= F_ALPHA
         else:
             since_neg = 0
-            dt *= 0.5
+            dt *= F_DEC
             alpha = alpha0
             _fire_update(pos, vel, force, 0.0, 0.0, True, dt, dt)
         if max_displacement2(state, pairs, movers) > 0.25 * fire.skin * fire.skin:

@@ -9,6 +9,37 @@ from .forces import compute_forces
 from .neighbors import build_pairs, max_displacement2
 from .structs import FIXED, FireResult, Params, State
 
+#: FIRE's constants (Bitzek et al. 2006): step growth and cut, initial mixing α₀, its decay, and
+#: the downhill steps before the step may grow.
+F_INC = 1.1
+F_DEC = 0.5
+ALPHA0 = 0.1
+F_ALPHA = 0.99
+N_MIN = 5
+
+
+@njit(cache=True)
+def fire_setup(pos, diam, fire):
+    """The kernels' arguments of a FIRE minimisation: every bubble interior, no walls, no
+    damping (the elastic energy alone), at rest; ``pos`` shared, not copied.
+
+    Returns
+    -------
+    state : State
+    params : Params
+    movers : ndarray of int64
+        Every bubble (all of them move).
+    """
+    n = pos.shape[0]
+    empty = np.zeros(0, np.uint32)
+    no_history = np.zeros((0, 2))
+    state = State(
+        pos, np.zeros((n, 2)), np.zeros((n, 2)), no_history, no_history, no_history,
+        no_history, pos, diam, np.ones(n, np.int8), n, empty, empty,
+    )  # fmt: skip
+    params = Params(fire.dt0, 1.0, 0.0, 0, fire.lx, 1.0, fire.hy, fire.skin, FIXED, 0.0, 0.0)
+    return state, params, np.arange(n)
+
 
 @njit(cache=True)
 def fire_minimize(pos, diam, fire):
@@ -29,25 +60,17 @@ def fire_minimize(pos, diam, fire):
         Steps taken, largest net force [ε/σ] and elastic energy [ε] at the end.
     """
     n = pos.shape[0]
-    empty = np.zeros(0, np.uint32)
-    no_history = np.zeros((0, 2))
-    movers = np.arange(n)
-    vel = np.zeros((n, 2))
-    force = np.zeros((n, 2))
-    # every bubble interior, no walls, no damping: the elastic energy alone
-    state = State(
-        pos, vel, force, no_history, no_history, no_history, no_history,
-        pos, diam, np.ones(n, np.int8), n, empty, empty,
-    )  # fmt: skip
-    params = Params(fire.dt0, 1.0, 0.0, 0, fire.lx, 1.0, fire.hy, fire.skin, FIXED, 0.0, 0.0)
+    state, params, movers = fire_setup(pos, diam, fire)
+    vel = state.vel
+    force = state.force
     ftol = fire.ftol
     max_steps = fire.max_steps
     dt_max = fire.dt_max
-    f_inc = 1.1
-    f_dec = 0.5
-    alpha0 = 0.1
-    f_alpha = 0.99
-    n_min = 5
+    f_inc = F_INC
+    f_dec = F_DEC
+    alpha0 = ALPHA0
+    f_alpha = F_ALPHA
+    n_min = N_MIN
     alpha = alpha0
     dt = fire.dt0
     since_neg = 0
