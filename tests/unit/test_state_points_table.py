@@ -129,3 +129,27 @@ def test_calibration_finds_the_point_whose_ratios_are_the_rafts():
     assert raft["ranges"]["phi"] == (0.86, 0.86)
     paper = t["calibration"]["paper[c]"]
     assert paper["n_agree"] == 0 and paper["best"]["chi2"] > 4
+
+
+def test_calibration_with_each_points_own_crossover():
+    # the same ω_d, ω_p everywhere: only the points' own γ̇_c tell them apart
+    from foamshear.paper.reference import experimental_ratios
+
+    exp = experimental_ratios()
+    (rd, _), (rp, _) = exp.ratio("d"), exp.ratio("p")
+    gc = 1e-4
+    oc = 2 * math.pi * gc
+    rows = [_geo("paper", phi, 2.0, seed, rd * oc, rp * oc)
+            for seed in range(3) for phi in (0.86, 0.88, 0.90)]  # fmt: skip
+    own = {("paper", 0.86, 2.0): (3 * gc, 0.3 * gc), ("paper", 0.88, 2.0): (gc, 0.1 * gc)}
+    t = calibration_table(rows, {"own": own, "one": (gc, 0.1 * gc)})
+    pts = {p["phi"]: p for p in t["points"]}
+    assert pts[0.88]["omega_d_over_omega_c[own]"] == pytest.approx(rd)
+    assert pts[0.86]["omega_d_over_omega_c[own]"] == pytest.approx(rd / 3)
+    assert pts[0.86]["omega_p_over_omega_c_err[own]"] == pytest.approx(rp / 3 * 0.1)
+    assert math.isnan(pts[0.90]["omega_d_over_omega_c[own]"])  # no γ̇_c of its own
+    assert pts[0.90]["omega_d_over_omega_c[one]"] == pytest.approx(rd)
+    cal = t["calibration"]["paper[own]"]
+    assert cal["gamma_dot_c"] == "own" and cal["n_agree"] == 1
+    assert cal["best"]["phi"] == 0.88
+    assert t["calibration"]["paper[one]"]["n_agree"] == 3

@@ -49,6 +49,8 @@ from typing import Any
 import numpy as np
 
 __all__ = [
+    "CALIBRATION_RATES",
+    "CALIBRATION_WINDOW",
     "COLLAPSE_PHIS",
     "COMMON_WINDOW",
     "CROSSOVER_LABELS",
@@ -56,11 +58,14 @@ __all__ = [
     "FLOW_TRANSIENT_TIME",
     "GEOMETRIES",
     "MID_STATE_POINT",
+    "OWN_CROSSOVERS",
     "PUBLISHED_EXPONENTS",
     "STATE_POINTS",
     "STATE_POINT_AQS_RUN",
     "STATE_POINT_COLUMNS",
     "aqs_record",
+    "calibration_flow_dir",
+    "calibration_flows",
     "calibration_scan",
     "calibration_series",
     "calibration_table",
@@ -68,11 +73,14 @@ __all__ = [
     "collapse_table",
     "flow_curve_down",
     "flow_points",
+    "geometry_aqs",
     "geometry_table",
     "jamming_phis",
     "jamming_scan",
     "merge_seed_rows",
     "must_show_table",
+    "own_crossovers",
+    "point_crossover",
     "reach_cost",
     "reference_crossovers",
     "seed_row",
@@ -691,9 +699,155 @@ def calibration_scan(
     return rows
 
 
+def calibration_flow_dir(out: Path, geometry: str, seed: int, phi: float, damping: float) -> Path:
+    """The flow curve of one calibration point (the study's own at the reference point, paper
+    geometry, φ = 0.86, b* = 2)."""
+    if geometry == "paper" and math.isclose(phi, 0.86) and math.isclose(damping, 2.0):
+        return Path(out) / "flow" / f"n1280_s{seed}"
+    return Path(out) / "flow" / "calibration" / f"{geometry}_s{seed}_phi{phi:g}_b{damping:g}"
+
+
+def calibration_flows(
+    out: Path, seed: int = 0, preset: str = "full", geometry: str = "paper", log: Log = print
+) -> None:
+    """The flow curve (`flow_curve_down` at `CALIBRATION_RATES`) of every (φ, b*) of
+    ``preset``'s series for one geometry and seed, and the AQS run of each φ (`geometry_aqs`);
+    curves on disk are continued, not rerun."""
+    for phi, b in calibration_series(preset):
+        where = calibration_flow_dir(out, geometry, seed, phi, b)
+        if len(list(where.glob("rate*/run.nc"))) >= len(CALIBRATION_RATES):
+            continue
+        try:
+            packing = geometry_packing(out, geometry, seed, phi)
+        except ValueError as exc:
+            if "unjammed" not in str(exc):
+                raise
+            log(f"{geometry} seed {seed} phi {phi:g}: unjammed, no flow curve")
+            continue
+        t0 = time.perf_counter()
+        log(f"flow curve {geometry} seed {seed} phi {phi:g} b* {b:g}")
+        flow_curve_down(where, packing, CALIBRATION_RATES, damping=b, log=log)
+        log(f"  done in {time.perf_counter() - t0:.0f} s")
+        geometry_aqs(out, geometry, seed, phi, run_missing=True, log=log)
+
+
+def geometry_aqs(
+    out: Path, geometry: str, seed: int, phi: float, run_missing: bool = False, log: Log = print
+) -> tuple[Any, dict[str, Any]] | None:
+    """The AQS run of a `geometry_packing` and its (``strain_step``, ``max_strain``), or None.
+
+    The paper geometry's packings are the store's (`make_packing`, the same positions): its
+    record of `AQS_RUN`, else of `STATE_POINT_AQS_RUN`, is read, and never made here.  Other
+    geometries keep theirs in ``OUT/geometry/aqs/{geometry}_s{seed}_phi{φ}``, a
+    `STATE_POINT_AQS_RUN` made there if missing and ``run_missing`` (resumable from its
+    checkpoint); an unjammed packing has none.
+    """
+    from foamshear.engine.quasistatic import simulate_quasistatic
+    from foamshear.engine.simulation import Run
+    from foamshear.workflow.quasistatic import quasistatic_key
+
+    if geometry == "paper":
+        pk = {"n_total": 1280, "phi": phi, "size_ratio": 2.0, "aspect": 1.0, "seed": seed}
+        for aqs in (AQS_RUN, STATE_POINT_AQS_RUN):
+            where = Path(out) / "store" / "records" / quasistatic_key({"packing": pk, "run": aqs})
+            if (where / "run.nc").is_file():
+                return Run.load(where), aqs
+        return None
+    where = Path(out) / "geometry" / "aqs" / f"{geometry}_s{seed}_phi{phi:g}"
+    if (where / "run.nc").is_file():
+        return Run.load(where), STATE_POINT_AQS_RUN
+    if not run_missing:
+        return None
+    try:
+        packing = geometry_packing(out, geometry, seed, phi)
+    except ValueError as exc:
+        if "unjammed" not in str(exc):
+            raise
+        return None
+    where.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    step = STATE_POINT_AQS_RUN
+    run = simulate_quasistatic(packing, strain_step=step["strain_step"],
+                               max_strain=step["max_strain"],
+                               checkpoint=where / "checkpoint.npz")  # fmt: skip
+    run.save(where)
+    log(f"AQS {geometry} seed {seed} phi {phi:g}: {time.perf_counter() - t0:.0f} s")
+    return run, STATE_POINT_AQS_RUN
+
+
+def point_crossover(
+    out: Path, geometry: str, seed: int, phi: float, damping: float
+) -> dict[str, Any]:
+    """γ̇_c of one calibration point by the three definitions of `seed_row`.
+
+    The flow curve (`calibration_flow_dir`) is read on `CALIBRATION_WINDOW`, at every point the
+    same; σ_y is that of the point's packing (`geometry_aqs`): it does not depend on b*, AQS
+    has no dynamics.  ``status`` is "ok", "no flow curve" or "no AQS run".
+    ``hb10_extrapolated`` is True where (10σ_y/K)^(1/n) lies below the lowest rate run.
+    """
+    from foamshear.analysis.yielding import QuasistaticCurve, YieldCrossover
+
+    row: dict[str, Any] = {"geometry": geometry, "seed": seed, "phi": phi, "damping": damping}
+    paths = sorted(calibration_flow_dir(out, geometry, seed, phi, damping).glob("rate*/run.nc"))
+    if len(paths) < 5:
+        return {**row, "status": "no flow curve"}
+    found = geometry_aqs(out, geometry, seed, phi, run_missing=False)
+    if found is None:
+        return {**row, "status": "no AQS run"}
+    run, aqs = found
+    qc = QuasistaticCurve().compute(run.dataset)
+    pts = flow_points([p.parent for p in paths], window=CALIBRATION_WINDOW)
+    yc = YieldCrossover().compute(pts["shear_rate"], pts["stress"], qc.yield_stress,
+                                  pts["stress_err"], pts["stationary"])  # fmt: skip
+    row.update(
+        status="ok", sigma_y=qc.yield_stress, sigma_y_err=qc.yield_stress_err,
+        aqs_strain_step=float(aqs["strain_step"]), hb_K=yc.hb_K, hb_n=yc.hb_n,
+        hb_rms_relative=yc.hb_rms_relative, gamma_dot_rule=yc.gamma_dot_rule,
+        gamma_dot_hb10=yc.gamma_dot_hb10, gamma_dot_2sy=yc.gamma_dot_2sy,
+        hb10_extrapolated=bool(yc.gamma_dot_hb10 < float(np.min(pts["shear_rate"]))),
+        lowest_rate=float(np.min(pts["shear_rate"])), lowest_ratio=yc.lowest_ratio,
+        flow_points=len(pts["shear_rate"]), flow_wall_s=float(np.nansum(pts["wall_s"])),
+    )  # fmt: skip
+    return row
+
+
+#: The crossovers that `own_crossovers` gives each point: name → `point_crossover` key.
+OWN_CROSSOVERS = {"hb10_own": "gamma_dot_hb10", "rule_own": "gamma_dot_rule"}
+
+
+def own_crossovers(
+    out: Path, seed: int = 0, reference_seeds: Sequence[int] = (0, 1, 2), preset: str = "full"
+) -> tuple[list[dict[str, Any]], dict[str, dict[tuple[str, float, float], tuple[float, float]]]]:
+    """Every point's own γ̇_c (`point_crossover` of ``seed``), for `calibration_table`.
+
+    Returns
+    -------
+    rows : list of dict
+        `point_crossover` of every (geometry, φ, b*) of ``preset``'s series.
+    crossovers : dict
+        `OWN_CROSSOVERS` name → {(geometry, φ, b*): (γ̇_c, error)} [1/τ] of the points with
+        status "ok"; the error is γ̇_c times the relative standard deviation of that γ̇_c over
+        ``reference_seeds`` at the reference point (paper geometry, φ = 0.86, b* = 2), read on
+        the same window.
+    """
+    rows = [point_crossover(out, g, seed, phi, b)
+            for g in GEOMETRIES for phi, b in calibration_series(preset)]  # fmt: skip
+    ref = [point_crossover(out, "paper", s, 0.86, 2.0) for s in reference_seeds]
+    crossovers: dict[str, dict[tuple[str, float, float], tuple[float, float]]] = {}
+    for name, key in OWN_CROSSOVERS.items():
+        m, sd, _ = _mean_std([r.get(key, math.nan) for r in ref])
+        crossovers[name] = {
+            (r["geometry"], round(r["phi"], 4), round(r["damping"], 4)): (r[key], r[key] * sd / m)
+            for r in rows if r["status"] == "ok"
+        }  # fmt: skip
+    return rows, crossovers
+
+
 def calibration_table(
     rows: Sequence[dict[str, Any]],
-    crossovers: Mapping[str, tuple[float, float]],
+    crossovers: Mapping[
+        str, tuple[float, float] | Mapping[tuple[str, float, float], tuple[float, float]]
+    ],
     omega_d_key: str = "omega_d_01",
 ) -> dict[str, Any]:
     """ω_d/ω_c and ω_p/ω_c of every (geometry, φ, b*) and the raft calibration of each geometry.
@@ -703,7 +857,9 @@ def calibration_table(
     rows : sequence of dict
         `geometry_row` results (several seeds per point).
     crossovers : mapping
-        name → (γ̇_c, its error) [1/τ]; ω_c = 2πγ̇_c is the same for every (φ, b*).
+        name → (γ̇_c, its error) [1/τ], ω_c = 2πγ̇_c the same for every (φ, b*); or name →
+        {(geometry, φ, b*): (γ̇_c, error)}, each point's own (`own_crossovers`; a point not in
+        it has NaN ratios).
     omega_d_key : str
         The ω_d of the rows (``"omega_d_01"``: τ = 0.1, the geometry table's).
 
@@ -730,6 +886,7 @@ def calibration_table(
     for r in rows:
         groups.setdefault(key(r), []).append(r)
     points = []
+    nan = math.nan
     for (geometry, phi, b), rs in sorted(groups.items(), key=lambda kv: (kv[0][0] != "paper",
                                                                           kv[0])):  # fmt: skip
         unjammed = sum(r.get("status") == "unjammed" for r in rs)
@@ -743,7 +900,8 @@ def calibration_table(
                if entry[f"{w}_n"] > 1 else math.nan for w in ("omega_p", omega_d_key)]  # fmt: skip
         entry["omega_p_over_omega_d"] = entry["omega_p"] / entry[omega_d_key]
         entry["omega_p_over_omega_d_err"] = abs(entry["omega_p_over_omega_d"]) * math.hypot(*rel)
-        for name, (gc, gc_err) in crossovers.items():
+        for name, of in crossovers.items():
+            gc, gc_err = of if isinstance(of, tuple) else of.get((geometry, phi, b), (nan, nan))
             oc, rel_c = 2 * math.pi * gc, gc_err / gc
             for which, w in (("d", omega_d_key), ("p", "omega_p")):
                 m, sd, n = entry[w], entry[f"{w}_std"], entry[f"{w}_n"]
@@ -773,7 +931,8 @@ def calibration_table(
             t = cal.table
             calibration[where] = {
                 "status": "ok", "geometry": geometry, "crossover": name,
-                "gamma_dot_c": crossovers[name][0], "gamma_dot_c_err": crossovers[name][1],
+                **({"gamma_dot_c": of[0], "gamma_dot_c_err": of[1]}
+                   if isinstance(of := crossovers[name], tuple) else {"gamma_dot_c": "own"}),
                 **cal.to_dict(),
                 "z": [{"phi": float(a), "damping": float(b), "z_d": float(zd), "z_p": float(zp),
                        "chi2": float(c)}
@@ -789,7 +948,12 @@ def calibration_table(
 
 
 #: What the names of `reference_crossovers` stand for (figure titles).
-CROSSOVER_LABELS = {"hb10": "(10σ_y/K)^(1/n)", "rule": "the 10 % rule"}
+CROSSOVER_LABELS = {
+    "hb10": "(10σ_y/K)^(1/n)",
+    "rule": "the 10 % rule",
+    "hb10_own": "(10σ_y/K)^(1/n)",
+    "rule_own": "the 10 % rule",
+}
 
 
 def write_calibration_figure(path: Path, table: dict[str, Any], crossover: str) -> Path:
@@ -827,8 +991,10 @@ def write_calibration_figure(path: Path, table: dict[str, Any], crossover: str) 
             ax.set_yscale("log")
     axes[0, 0].legend(fontsize=7)
     name = CROSSOVER_LABELS.get(crossover, crossover)
-    title = (f"linear response (A → 0); ω_c = 2πγ̇_c, γ̇_c: {name} of the paper geometry's flow "
-             "curves (φ = 0.86, b* = 2), the same for every point")  # fmt: skip
+    whose = ("each point's own flow curve (seed 0, γ̇ ≥ 9·10⁻⁵)" if crossover.endswith("_own")
+             else "the paper geometry's flow curves (φ = 0.86, b* = 2), the same for every "
+                  "point")  # fmt: skip
+    title = f"linear response (A → 0); ω_c = 2πγ̇_c, γ̇_c: {name} of {whose}"
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     path = Path(path)
@@ -1249,6 +1415,11 @@ AQS_RUN = {"strain_step": 3e-4, "max_strain": 2.0}
 COMMON_WINDOW = (2.0e-5, 3.1e-2)
 #: Flow-curve rates, 6 per decade from 3·10⁻² down to 9.5·10⁻⁶, walked down.
 FLOW_RATES = tuple(3e-2 * 10 ** (-k / 6) for k in range(22))
+#: The flow curve of a calibration point: `FLOW_RATES` down to 9.5·10⁻⁵ 1/τ (16 runs).
+CALIBRATION_RATES = FLOW_RATES[:16]
+#: The rate window [1/τ] on which `point_crossover` reads every calibration point's γ̇_c, the
+#: reference point's longer flow curve included.
+CALIBRATION_WINDOW = (9.0e-5, 3.1e-2)
 
 
 def run_study(
@@ -1500,17 +1671,22 @@ def write_calibration(
     out: Path, figures: Path | None = None, seeds: Sequence[int] = (0, 1, 2)
 ) -> dict[str, Any]:
     """`calibration_table` of the rows on disk (``OUT/geometry``, no new run) with
-    `reference_crossovers`, as ``OUT/tables/calibration.json`` and ``calibration_points.csv``;
+    `reference_crossovers` and `own_crossovers`, as ``OUT/tables/calibration.json``,
+    ``calibration_points.csv`` and ``calibration_crossovers.csv`` (every point's own γ̇_c);
     with ``figures``, `write_calibration_figure` for each crossover."""
     rows = [json.loads(_geometry_path(out, g, s, b, phi).read_text())
             for s in seeds for g in GEOMETRIES for phi, b in calibration_series()
             if _geometry_path(out, g, s, b, phi).is_file()]  # fmt: skip
-    table = calibration_table(rows, reference_crossovers(out))
+    own_rows, own = own_crossovers(out, reference_seeds=seeds)
+    crossovers: dict[str, Any] = {**reference_crossovers(out), **own}
+    table = calibration_table(rows, crossovers)
+    table["own_crossovers"] = own_rows
     t = Path(out) / "tables"
     _write_json(t / "calibration.json", table)
     write_table(t / "calibration_points", table["points"])
+    write_table(t / "calibration_crossovers", own_rows)
     if figures is not None:
-        for name in reference_crossovers(out):
+        for name in crossovers:
             write_calibration_figure(Path(figures) / f"calibration_{name}.png", table, name)
     return table
 
@@ -1524,19 +1700,21 @@ def main(argv: Sequence[str] | None = None) -> None:
     figures) from what is on disk; ``state-points`` measures p, φ − φ_J, G₀ and σ_y of every
     `STATE_POINTS` seed in the order of `state_point_plan`, ``calibration`` the linear response
     of every (φ, b*) of the full reproduction at both geometries and the raft calibration (after
-    ``tables``: it takes γ̇_c from them).
+    ``tables``: it takes γ̇_c from them), ``calibration-flows`` the flow curve of every (φ, b*)
+    of ``--geometries`` for ``--seeds`` (each point's own γ̇_c in ``calibration``).
     """
     import argparse
 
     ap = argparse.ArgumentParser(description="AQS yield stress, phi_J, gamma_dot_c, collapse")
     ap.add_argument("what", choices=["study", "collapse", "tables", "state-points",
-                                     "calibration"])  # fmt: skip
+                                     "calibration", "calibration-flows"])  # fmt: skip
     ap.add_argument("--out", type=Path, default=Path("results/aqs"))
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--n-total", type=int, default=1280)
     ap.add_argument("--phis", type=float, nargs="+", default=list(COLLAPSE_PHIS))
     ap.add_argument("--collapse-seed", type=int, default=1)
     ap.add_argument("--figures", type=Path, default=None)
+    ap.add_argument("--geometries", nargs="+", choices=GEOMETRIES, default=["paper"])
     ap.add_argument("--read-only", action="store_true",
                     help="state-points: tabulate what is on disk, start no run")  # fmt: skip
     args = ap.parse_args(argv)
@@ -1547,6 +1725,11 @@ def main(argv: Sequence[str] | None = None) -> None:
             print(f"N_t={r['n_total']:5d} a={r['aspect']:g} phi={r['phi']:.2f}  "
                   f"p={r['pressure']:.3g}  dphi={r['phi_minus_phi_J']:.3g}  G0={r['G0']:.3g}  "
                   f"sy={r['sigma_y']:.3g}")  # fmt: skip
+        return
+    if args.what == "calibration-flows":
+        for seed in args.seeds:
+            for geometry in args.geometries:
+                calibration_flows(args.out, seed, geometry=geometry)
         return
     if args.what == "calibration":
         calibration_scan(args.out, args.seeds)
