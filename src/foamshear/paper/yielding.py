@@ -737,10 +737,10 @@ def geometry_aqs(
     """The AQS run of a `geometry_packing` and its (``strain_step``, ``max_strain``), or None.
 
     The paper geometry's packings are the store's (`make_packing`, the same positions): its
-    record of `AQS_RUN`, else of `STATE_POINT_AQS_RUN`, is read, and never made here.  Other
-    geometries keep theirs in ``OUT/geometry/aqs/{geometry}_s{seed}_phi{φ}``, a
-    `STATE_POINT_AQS_RUN` made there if missing and ``run_missing`` (resumable from its
-    checkpoint); an unjammed packing has none.
+    record of `AQS_RUN`, else of `STATE_POINT_AQS_RUN` (made through the store if missing and
+    ``run_missing``).  Other geometries keep theirs in
+    ``OUT/geometry/aqs/{geometry}_s{seed}_phi{φ}``, a `STATE_POINT_AQS_RUN` made there if
+    missing and ``run_missing`` (resumable from its checkpoint); an unjammed packing has none.
     """
     from foamshear.engine.quasistatic import simulate_quasistatic
     from foamshear.engine.simulation import Run
@@ -752,7 +752,11 @@ def geometry_aqs(
             where = Path(out) / "store" / "records" / quasistatic_key({"packing": pk, "run": aqs})
             if (where / "run.nc").is_file():
                 return Run.load(where), aqs
-        return None
+        if not run_missing:
+            return None
+        return aqs_record(
+            Path(out) / "store", pk, STATE_POINT_AQS_RUN, log=log
+        ), STATE_POINT_AQS_RUN
     where = Path(out) / "geometry" / "aqs" / f"{geometry}_s{seed}_phi{phi:g}"
     if (where / "run.nc").is_file():
         return Run.load(where), STATE_POINT_AQS_RUN
@@ -816,30 +820,34 @@ OWN_CROSSOVERS = {"hb10_own": "gamma_dot_hb10", "rule_own": "gamma_dot_rule"}
 
 
 def own_crossovers(
-    out: Path, seed: int = 0, reference_seeds: Sequence[int] = (0, 1, 2), preset: str = "full"
+    out: Path, seeds: Sequence[int] = (0, 1, 2), preset: str = "full"
 ) -> tuple[list[dict[str, Any]], dict[str, dict[tuple[str, float, float], tuple[float, float]]]]:
-    """Every point's own γ̇_c (`point_crossover` of ``seed``), for `calibration_table`.
+    """Every point's own γ̇_c (`point_crossover` of each seed), for `calibration_table`.
 
     Returns
     -------
     rows : list of dict
-        `point_crossover` of every (geometry, φ, b*) of ``preset``'s series.
+        `point_crossover` of every seed and (geometry, φ, b*) of ``preset``'s series.
     crossovers : dict
-        `OWN_CROSSOVERS` name → {(geometry, φ, b*): (γ̇_c, error)} [1/τ] of the points with
-        status "ok"; the error is γ̇_c times the relative standard deviation of that γ̇_c over
-        ``reference_seeds`` at the reference point (paper geometry, φ = 0.86, b* = 2), read on
-        the same window.
+        `OWN_CROSSOVERS` name → {(geometry, φ, b*): (γ̇_c, error)} [1/τ]: the mean and standard
+        deviation over the seeds with status "ok"; a point with one such seed has the relative
+        standard deviation of the reference point (paper geometry, φ = 0.86, b* = 2) as its
+        error.
     """
-    rows = [point_crossover(out, g, seed, phi, b)
+    rows = [point_crossover(out, g, seed, phi, b) for seed in seeds
             for g in GEOMETRIES for phi, b in calibration_series(preset)]  # fmt: skip
-    ref = [point_crossover(out, "paper", s, 0.86, 2.0) for s in reference_seeds]
     crossovers: dict[str, dict[tuple[str, float, float], tuple[float, float]]] = {}
     for name, key in OWN_CROSSOVERS.items():
-        m, sd, _ = _mean_std([r.get(key, math.nan) for r in ref])
-        crossovers[name] = {
-            (r["geometry"], round(r["phi"], 4), round(r["damping"], 4)): (r[key], r[key] * sd / m)
-            for r in rows if r["status"] == "ok"
-        }  # fmt: skip
+        per: dict[tuple[str, float, float], list[float]] = {}
+        for r in rows:
+            if r["status"] == "ok":
+                at = (r["geometry"], round(r["phi"], 4), round(r["damping"], 4))
+                per.setdefault(at, []).append(r[key])
+        m_ref, sd_ref, _ = _mean_std(per.get(("paper", 0.86, 2.0), []))
+        crossovers[name] = {}
+        for at, values in per.items():
+            m, sd, n = _mean_std(values)
+            crossovers[name][at] = (m, sd if n > 1 else m * sd_ref / m_ref)
     return rows, crossovers
 
 
@@ -991,7 +999,7 @@ def write_calibration_figure(path: Path, table: dict[str, Any], crossover: str) 
             ax.set_yscale("log")
     axes[0, 0].legend(fontsize=7)
     name = CROSSOVER_LABELS.get(crossover, crossover)
-    whose = ("each point's own flow curve (seed 0, γ̇ ≥ 9·10⁻⁵)" if crossover.endswith("_own")
+    whose = ("each point's own flow curves (γ̇ ≥ 9·10⁻⁵)" if crossover.endswith("_own")
              else "the paper geometry's flow curves (φ = 0.86, b* = 2), the same for every "
                   "point")  # fmt: skip
     title = f"linear response (A → 0); ω_c = 2πγ̇_c, γ̇_c: {name} of {whose}"
@@ -1677,7 +1685,7 @@ def write_calibration(
     rows = [json.loads(_geometry_path(out, g, s, b, phi).read_text())
             for s in seeds for g in GEOMETRIES for phi, b in calibration_series()
             if _geometry_path(out, g, s, b, phi).is_file()]  # fmt: skip
-    own_rows, own = own_crossovers(out, reference_seeds=seeds)
+    own_rows, own = own_crossovers(out, seeds)
     crossovers: dict[str, Any] = {**reference_crossovers(out), **own}
     table = calibration_table(rows, crossovers)
     table["own_crossovers"] = own_rows
