@@ -35,6 +35,28 @@ def test_flow_curve_walks_down_from_the_previous_end_and_resumes(tmp_path):
     assert np.all(short["t_end"] < pts["t_end"])
 
 
+def test_a_first_rate_that_blows_up_from_rest_is_recorded_and_skipped(tmp_path):
+    from foamshear.engine.engine import SimulationError
+
+    packing = make_packing(n_total=80, seed=6)
+    rates = [1.0, 0.05, 0.03]  # 1/τ: the wall set moving at 1 σ/τ per σ drives a pair through
+    kw = dict(first_strain=0.2, first_time=5.0, strain=0.1, min_time=2.0)
+    with pytest.raises(SimulationError, match="blew up"):
+        flow_curve_down(tmp_path / "raise", packing, rates, **kw)
+    assert not (tmp_path / "raise" / "rate00").exists()
+    paths = flow_curve_down(tmp_path / "skip", packing, rates, skip_blown_start=True, **kw)
+    assert "rate 1:" in paths[0].joinpath("blown_up.txt").read_text()
+    assert not paths[0].joinpath("run.nc").exists()
+    runs = [Run.load(p).dataset for p in paths[1:]]
+    assert "restart_from" not in runs[0].attrs  # the next rate starts from rest
+    assert "steady, shear_rate=" in runs[1].attrs["restart_from"]
+    stamp = [p.joinpath("run.nc").stat().st_mtime_ns for p in paths[1:]]
+    again = flow_curve_down(tmp_path / "skip", packing, rates, skip_blown_start=True, **kw)
+    assert [p.joinpath("run.nc").stat().st_mtime_ns for p in again[1:]] == stamp
+    pts = flow_points(paths, transient_strain=0.0, transient_time=0.0)
+    np.testing.assert_array_equal(pts["shear_rate"], [0.05, 0.03])
+
+
 def test_reach_cost_walks_down_to_the_herschel_bulkley_rate():
     from foamshear.paper.yielding import reach_cost
 

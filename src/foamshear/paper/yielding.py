@@ -211,12 +211,17 @@ def flow_curve_down(
     strain: float = 0.3,
     min_time: float = 1500.0,
     log: Log = print,
+    skip_blown_start: bool = False,
 ) -> list[Path]:
     """Steady runs at ``rates`` (in the order given), each from the end of the one before.
 
     The first starts from ``packing`` at rest.  Each run is saved as ``OUT/rate{k:02d}/run.nc``
-    as soon as it ends; a call with runs already there continues after the last one.
+    as soon as it ends; a call with runs already there continues after the last one.  With
+    ``skip_blown_start``, a run from rest that blows up (the wall set moving at once drives a
+    pair through: `SimulationError`) is recorded as ``OUT/rate{k:02d}/blown_up.txt`` and the
+    next rate starts from rest instead; any other blow-up is raised.
     """
+    from foamshear.engine.engine import SimulationError
     from foamshear.engine.restart import simulate_steady_from
     from foamshear.engine.simulation import Run, simulate_steady
 
@@ -231,10 +236,20 @@ def flow_curve_down(
             if not math.isclose(float(previous.dataset.attrs["shear_rate"]), float(g)):
                 raise ValueError(f"{where} holds another rate; use another folder")
             continue
+        if previous is None and (where / "blown_up.txt").is_file():
+            continue
         t0 = time.perf_counter()
         if previous is None:
-            run = simulate_steady(packing, g, damping=damping, strain=first_strain,
-                                  min_time=first_time)  # fmt: skip
+            try:
+                run = simulate_steady(packing, g, damping=damping, strain=first_strain,
+                                      min_time=first_time)  # fmt: skip
+            except SimulationError as exc:
+                if not skip_blown_start:
+                    raise
+                where.mkdir(parents=True, exist_ok=True)
+                (where / "blown_up.txt").write_text(f"rate {g:.6g}: {exc}\n")
+                log(f"  rate {g:.3g} from rest: {exc}; the next rate starts from rest")
+                continue
         else:
             run = simulate_steady_from(previous, g, damping=damping, strain=strain,
                                        min_time=min_time)  # fmt: skip
@@ -710,9 +725,9 @@ def calibration_flow_dir(out: Path, geometry: str, seed: int, phi: float, dampin
 def calibration_flows(
     out: Path, seed: int = 0, preset: str = "full", geometry: str = "paper", log: Log = print
 ) -> None:
-    """The flow curve (`flow_curve_down` at `CALIBRATION_RATES`) of every (φ, b*) of
-    ``preset``'s series for one geometry and seed, and the AQS run of each φ (`geometry_aqs`);
-    curves on disk are continued, not rerun."""
+    """The flow curve (`flow_curve_down` at `CALIBRATION_RATES`, a first rate that blows up from
+    rest skipped) of every (φ, b*) of ``preset``'s series for one geometry and seed, and the AQS
+    run of each φ (`geometry_aqs`); curves on disk are continued, not rerun."""
     for phi, b in calibration_series(preset):
         where = calibration_flow_dir(out, geometry, seed, phi, b)
         if len(list(where.glob("rate*/run.nc"))) >= len(CALIBRATION_RATES):
@@ -726,7 +741,8 @@ def calibration_flows(
             continue
         t0 = time.perf_counter()
         log(f"flow curve {geometry} seed {seed} phi {phi:g} b* {b:g}")
-        flow_curve_down(where, packing, CALIBRATION_RATES, damping=b, log=log)
+        flow_curve_down(where, packing, CALIBRATION_RATES, damping=b, log=log,
+                        skip_blown_start=True)  # fmt: skip
         log(f"  done in {time.perf_counter() - t0:.0f} s")
         geometry_aqs(out, geometry, seed, phi, run_missing=True, log=log)
 
