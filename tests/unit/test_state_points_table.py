@@ -33,19 +33,22 @@ def _needed() -> dict[tuple[int, float, float], set[int]]:
 def test_the_state_points_are_every_packing_of_reproduce_and_the_study():
     have = {(n, a, round(phi, 4)): set(seeds) for n, a, phi, seeds, _ in STATE_POINTS}
     assert have == _needed()
-    # the plan measures every seed of every point at least once, AQS never above N_t = 5120,
+    # the plan measures every seed of every point at least once, AQS never above N_t = 11520,
     # every seed of every square cell's jamming scan
     plan = state_point_plan()
     assert {(n, a, round(phi, 4), s) for n, a, phi, s, _, _ in plan} == {
         (*k, s) for k, seeds in have.items() for s in seeds
     }
-    assert not any(aqs for n, _, _, _, _, aqs in plan if n > 5120)
+    assert not any(aqs for n, _, _, _, _, aqs in plan if n > 11520)
     assert {(n, s) for n, a, _, s, jam, _ in plan if jam and n > 5120} == {
         (n, s) for n in (11520, 20480, 23040) for s in (0, 1, 2)
     }
     assert {(n, s) for n, _, _, s, _, aqs in plan if aqs and n > 1280} == {
-        (n, s) for n in (2880, 5120) for s in (0, 1, 2)
+        (n, s) for n in (2880, 5120, 11520) for s in (0, 1, 2)
     }
+    # the cheap pieces first: every jamming scan above 5120 before the first AQS run there
+    first_big_aqs = min(k for k, (n, *_, aqs) in enumerate(plan) if aqs and n > 5120)
+    assert max(k for k, (n, *_, jam, _) in enumerate(plan) if jam and n == 11520) < first_big_aqs
 
 
 def test_the_calibration_series_are_the_full_reproductions():

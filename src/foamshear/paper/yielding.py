@@ -1061,7 +1061,7 @@ STATE_POINTS: tuple[tuple[int, float, float, tuple[int, ...], str], ...] = (
     (23040, 1.0, 0.86, (0, 1, 2), "study finite size"),
 )
 #: The largest N_t whose state points get an AQS run (`state_point_plan`).
-MID_STATE_POINT = 5120
+MID_STATE_POINT = 11520
 
 #: The AQS run of a state point: a coarser step than `AQS_RUN` (its bias: docs/quasistatic.md).
 STATE_POINT_AQS_RUN = {"strain_step": 1e-3, "max_strain": 1.5}
@@ -1227,9 +1227,10 @@ def state_point_plan() -> list[tuple[int, float, float, int, bool, bool]]:
     3. the two aspect ratios (seed 0: scan and AQS; seeds 1, 2: p and G₀);
     4. seeds 3, 4 at N_t = 1280 (their scans), σ_y of seeds 1, 2 at N_t = 1280;
     5. σ_y of seeds 3, 4 of the paper's system (N_t = 1280, φ = 0.86);
-    6. N_t = 2880 and 5120 (three seeds each): φ_J, then σ_y;
-    7. N_t ≥ 11520: p, G₀ and φ_J (a scan of eight packings, 4–10 min on one core), no σ_y
-       (an AQS run of 1500 minimisations of such a packing is beyond this study).
+    6. N_t > 1280 (2880 … 23040, three seeds each): p, G₀ and φ_J (a scan of eight packings,
+       4–15 min on one core at N_t ≥ 11520);
+    7. σ_y of those up to `MID_STATE_POINT` (2880, 5120, 11520), smallest first; none above
+       (an AQS run of 1500 minimisations of 20,480 bubbles is some 3 core-hours).
     """
     plan: list[tuple[int, float, float, int, bool, bool]] = []
     pts = STATE_POINTS
@@ -1248,9 +1249,9 @@ def state_point_plan() -> list[tuple[int, float, float, int, bool, bool]]:
     plan += [(1280, 1.0, 0.86, s, False, True) for s in (3, 4)]
     mid = [(n, a, phi, seeds) for n, a, phi, seeds, _ in pts if 1280 < n <= MID_STATE_POINT]
     plan += [(n, a, phi, s, True, False) for n, a, phi, seeds in mid for s in seeds]
-    plan += [(n, a, phi, s, False, True) for n, a, phi, seeds in mid for s in seeds]
     plan += [(n, a, phi, s, True, False) for n, a, phi, seeds, _ in pts
              if n > MID_STATE_POINT for s in seeds]  # fmt: skip
+    plan += [(n, a, phi, s, False, True) for n, a, phi, seeds in mid for s in seeds]
     return plan
 
 
