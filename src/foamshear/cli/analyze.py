@@ -4,7 +4,9 @@ Each RUN_DIR holds ``run.nc`` (the Run dataset of ARCHITECTURE.md; a path to the
 accepted too); every option can also come from the ``[analyze]`` table of ``--config FILE``.
 Oscillatory runs give, per run, δ(y), Δ, the velocity profile and G', G''; over all oscillatory
 runs, ω_nl and ω_d (`ProfileShape`) and ω_p, n (`PhaseCrossover`).  Steady runs
-give the flow curve and γ̇_c (`FlowCurve`).  Written to OUT:
+give the flow curve and γ̇_c (`FlowCurve`).  Quasistatic runs are refused (their results are in
+their own summary.json), and so is an OUT that is, holds or lies inside a run folder.  Written
+to OUT:
 
 * ``summary.json``: every scalar result (and, for analyses that could not run, the reason);
 * ``oscillatory.nc``: one row per oscillatory run (ω, Δ, δ(bottom bin), G', G'', ...);
@@ -105,6 +107,46 @@ def _protocol(ds: xr.Dataset) -> str:
     return "steady" if "shear_rate" in ds.attrs else "oscillatory"
 
 
+def _folder(path: Path) -> Path:
+    """The run folder of a RUN_DIRS entry (a folder, or the run file in it), resolved."""
+    return (path if path.is_dir() else path.parent).resolve()
+
+
+def _quasistatic(run_dirs: list[Path], datasets: list[xr.Dataset]) -> None:
+    """Refuse a quasistatic run: it has no time series to analyse here."""
+    for p, ds in zip(run_dirs, datasets, strict=True):
+        if str(ds.attrs.get("protocol", "")) == "quasistatic":
+            raise BadInput(
+                "RUN_DIRS",
+                f"{str(p)!r} is a quasistatic (AQS) run",
+                "oscillatory or steady runs (a quasistatic run's yield stress and modulus are "
+                "in its own summary.json)",
+            )
+
+
+def _apart(output: Path, run_dirs: list[Path]) -> None:
+    """Refuse an output folder that is, holds or is inside a run folder: the analysis's
+    summary.json and command.json would replace the run's own."""
+    out = output.resolve()
+    for p in run_dirs:
+        if not p.exists():
+            continue  # reported as RUN_DIRS by `_load`
+        run = _folder(p)
+        if out == run:
+            where = "is the run folder"
+        elif out.is_relative_to(run):
+            where = "is inside the run folder"
+        elif run.is_relative_to(out):
+            where = "holds the run folder"
+        else:
+            continue
+        raise BadInput(
+            "--output",
+            f"{str(output)!r} {where} {str(p)!r}",
+            "a folder apart from the run folders (not one of them, inside one or holding one)",
+        )
+
+
 def _identity(run_dirs: list[Path]) -> list[str]:
     """What the analysis is of: each input's run file, by content."""
     return [file_digest(p / "run.nc" if p.is_dir() else p) for p in run_dirs]
@@ -117,7 +159,9 @@ def analyze(
     run_dirs: Annotated[
         list[Path],
         typer.Argument(
-            metavar="RUN_DIRS", help=h("run folders, each with run.nc"), show_default=False
+            metavar="RUN_DIRS",
+            help=h("oscillatory or steady run folders, each with run.nc"),
+            show_default=False,
         ),
     ],
     output: Annotated[
@@ -174,7 +218,11 @@ def analyze(
     quiet: Quiet = False,
     log_file: LogFile = None,
 ) -> None:
-    """Analyse runs: δ(y), Δ, profiles, ω_nl, ω_d, ω_p, n, G', G'' and the flow curve."""
+    """Analyse oscillatory and steady runs: δ(y), Δ, profiles, ω_nl, ω_d, ω_p, n, G', G'', flow.
+
+    Quasistatic runs are refused: their yield stress and modulus are in their own summary.json.
+    The output folder lies apart from the run folders.
+    """
     s = session()
     if tau is not None and is_default(ctx, "tolerance"):
         ctx.params["tolerance"] = tau
@@ -189,6 +237,9 @@ def analyze(
                 "distinct run folders, each once",
             )
         seen[key] = p
+    if (output := out if out is not None else output) is None:
+        output = _folder(run_dirs[0]).parent / "analysis"
+    _apart(output, run_dirs)
     import numpy as np
     import xarray as xr
 
@@ -203,8 +254,6 @@ def analyze(
     )
     from foamshear.analysis._base import json_value
 
-    if (output := out if out is not None else output) is None:
-        output = run_dirs[0].resolve().parent / "analysis"
     try:
         local = LocalPhase(quantity=cast(Literal["ux", "vx"], v["quantity"]))
         profile_cfg = VelocityProfile(
@@ -234,6 +283,7 @@ def analyze(
     except ValueError as exc:
         raise BadInput("analyze", str(exc), "see --help") from None
     datasets = [_load(p) for p in run_dirs]
+    _quasistatic(run_dirs, datasets)
     params = {"runs": _identity(run_dirs), **v}
     claim = claim_folder(output, "analyze", params, overwrite)
     if claim.state == "same" and (done := _finished(output)) is not None:
