@@ -161,6 +161,13 @@ def test_every_run_writes_a_log_table_beside_run_nc(
     steps = [int(line.split("\t")[0]) for line in lines[1:]]
     assert steps[0] == 0 and steps == sorted(set(steps)) and len(steps) >= 5
     assert {"energy_elastic [epsilon]", "contacts [1]", "wall_work [epsilon]"} <= set(header)
+    if protocol == "steady":  # the headline number is kept in the run's summary too
+        summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+        printed = re.search(r"wall shear stress \(second half\) = ([-+.e0-9]+)", res.output)
+        assert printed is not None, res
+        assert summary["shear_stress_wall_second_half"] == pytest.approx(
+            float(printed[1]), rel=1e-4
+        )
 
 
 @pytest.mark.skipif(int(numba.config.NUMBA_NUM_THREADS) < 2, reason="one numba thread here")

@@ -4,6 +4,7 @@ nothing written."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -42,6 +43,14 @@ PACKED = [
     (["run", "steady", "--min-time", "1e300"], "--min-time", "min time"),
     (["run", "steady", "--dt", "1e-300"], "--dt", "larger dt"),
     (["run", "oscillatory", "--dt", "1e-300"], "--dt", "larger dt"),
+    (["run", "oscillatory", "--cycles", "100000000000"], "--cycles", "fewer cycles"),
+    (
+        ["run", "oscillatory", "--transient-cycles", "99999999999999999999"],
+        "--transient-cycles",
+        "fewer transient cycles",
+    ),
+    (["run", "steady", "--strain", "1e9"], "--strain", "a smaller strain"),
+    (["run", "steady", "--shear-rate", "1e-15"], "--shear-rate", "a larger shear rate"),
 ]
 
 
@@ -220,3 +229,68 @@ def test_a_packing_fire_cannot_relax_is_one_line() -> None:
         _unjammed_is_bad_input(make, PackingParams(size_ratio=9.0))
     assert err.value.parameter == "--n-total/--phi/--size-ratio/--aspect"
     assert "size_ratio=9" in err.value.what and "max_steps" not in err.value.what
+
+
+CONFIGS = [
+    (["run", "steady"], "[oscillatory]\nomgea = 0.1\n", "unknown key 'omgea'"),
+    (["theory", "eval"], "[oscillatory]\nomgea = 0.1\n", "unknown key 'omgea'"),
+    (["run", "oscillatory"], "[packing]\nn_totl = 160\n", "unknown key 'n_totl'"),
+    (["run", "oscillatory"], "[packing]\nphi = 0.9\n", "phi = 0.9"),
+    (["run", "steady"], "[packing]\nn_total = 320\n", "n_total = 320"),
+]
+
+
+@pytest.mark.parametrize(("args", "text", "problem"), CONFIGS, ids=[c[2] for c in CONFIGS])
+def test_every_table_of_a_config_file_is_checked(
+    tmp_path: Path, packing_gsd: Path, args: list[str], text: str, problem: str
+) -> None:
+    # a typo in a table the command does not read, or a [packing] that is not the --packing
+    (tmp_path / "c.toml").write_text(text)
+    extra = [] if args[0] == "theory" else ["--packing", str(packing_gsd), "-o", "out"]
+    res = foamshear(*args, "-c", "c.toml", *extra, cwd=tmp_path)
+    m = assert_bad_input(res, "--config")
+    assert problem in m["what"], res
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.toml"], res
+
+
+def test_a_packing_table_that_agrees_with_the_packing_file_is_taken(
+    tmp_path: Path, packing_gsd: Path
+) -> None:
+    from foamshear.model.packing import Packing
+
+    attrs = Packing.load(packing_gsd).attrs
+    (tmp_path / "c.toml").write_text(f"[packing]\nphi = {attrs['phi']!r}\nseed = {attrs['seed']}\n")
+    res = foamshear("run", "oscillatory", "-c", "c.toml", "--packing", packing_gsd, "--omega",
+                    "1e300", "-o", "out", cwd=tmp_path)  # fmt: skip
+    assert_bad_input(res, "--omega")  # past the config file, refused for its own reason
+
+
+def test_version_and_a_misspelt_option(tmp_path: Path) -> None:
+    from foamshear._version import __version__
+
+    res = foamshear("--version", cwd=tmp_path)
+    assert res.returncode == 0 and res.stdout.strip() == f"foamshear {__version__}", res
+    res = foamshear("run", "oscillatory", "--omeg", "1", cwd=tmp_path)
+    m = assert_bad_input(res, "--omeg")
+    assert "did you mean --omega?" in m["what"], res
+    assert "--packing" in m["allowed"] and "--cycles" in m["allowed"], res  # every option
+    assert list(tmp_path.iterdir()) == [], res
+
+
+def test_an_interrupted_quasistatic_run_says_where_it_resumes(
+    tmp_path: Path, packing_gsd: Path
+) -> None:
+    from tests.cli._cli import interrupt, start, wait_for
+
+    args = ["run", "quasistatic", "--packing", packing_gsd, "--strain-step", "0.001",
+            "--max-strain", "0.7", "-o", "qs"]  # fmt: skip
+    proc = start(*args, cwd=tmp_path)
+    ckpt = tmp_path / "qs" / "checkpoint.npz"
+    wait_for(ckpt.is_file, proc, timeout=120)  # written every 500 steps
+    res = interrupt(proc)
+    assert res.returncode == 130 and "Traceback" not in res.output, res
+    res = foamshear(*args, cwd=tmp_path)
+    assert res.returncode == 0, res
+    at = re.search(r"resuming from the checkpoint at step ([\d,]+) of 700", res.stderr)
+    assert at is not None and 500 <= int(at[1].replace(",", "")) < 700, res
+    assert not ckpt.exists()

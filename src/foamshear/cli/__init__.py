@@ -10,8 +10,10 @@ _start.install()  # before anything heavy: a Ctrl-C while importing ends quietly
 
 from foamshear.cli._common import main as _main  # noqa: E402
 from foamshear.cli._common import new_app  # noqa: E402
+from foamshear.cli._common import root as _root  # noqa: E402
 
 app = new_app(help="Rheology of 2D model foams under oscillatory planar shear.")
+app.callback()(_root)
 
 # --- registration of the areas (one line each) ---
 from foamshear.cli import engine as _engine  # noqa: E402

@@ -107,6 +107,25 @@ def new_app(help: str, **kwargs: Any) -> typer.Typer:
     )
 
 
+def _print_version(value: bool) -> None:
+    if value:
+        from foamshear._version import __version__
+
+        typer.echo(f"foamshear {__version__}")
+        raise typer.Exit()
+
+
+def root(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", callback=_print_version, is_eager=True, help="print the version and exit"
+        ),
+    ] = False,
+) -> None:
+    """The options of ``foamshear`` itself (the callback of the top application)."""
+
+
 # ------------------------------------------------------------------------------------------------
 # The option vocabulary
 # ------------------------------------------------------------------------------------------------
@@ -311,6 +330,25 @@ def read_config(path: Path | None) -> dict[str, dict[str, Any]]:
                 f"{where!r} holds an unknown table [{name}]",
                 "tables " + ", ".join(f"[{t}]" for t in CONFIG_TABLES),
             )
+    # the tables of the simulation's parameter models are checked whichever command reads the
+    # file: a typo in a table that this command does not use is still one
+    from foamshear.model.params import (
+        OscillatoryConfig,
+        PackingConfig,
+        QuasistaticParams,
+        SteadyConfig,
+    )
+
+    models: dict[str, Any] = {"packing": PackingConfig, "oscillatory": OscillatoryConfig,
+                              "steady": SteadyConfig, "quasistatic": QuasistaticParams}  # fmt: skip
+    for name, model in models.items():
+        for key in tables.get(name, {}):
+            if key not in model.model_fields:
+                raise BadInput(
+                    "--config",
+                    f"unknown key {key!r} in {where!r} [{name}]",
+                    ", ".join(model.model_fields),
+                )
     return tables
 
 
@@ -926,8 +964,9 @@ def _usage_line(exc: click_exceptions.UsageError) -> str:
         if o.startswith("--")
     ]
     if isinstance(exc, click_exceptions.NoSuchOption):
-        near = ", ".join(exc.possibilities or []) or ", ".join(options)
-        return BadInput(exc.option_name, "no such option", near).line
+        near = sorted(exc.possibilities or [])
+        what = f"no such option (did you mean {' or '.join(near)}?)" if near else "no such option"
+        return BadInput(exc.option_name, what, ", ".join(options) or "none").line
     if isinstance(exc, click_exceptions.MissingParameter) and exc.param is not None:
         return BadInput(_param_name(exc.param), "missing", "see --help").line
     if isinstance(exc, click_exceptions.BadParameter) and exc.param is not None:

@@ -181,6 +181,14 @@ def _packing(
     """The packing file read (or the parameters of the one to make) and its identity."""
     if packing is not None:
         pk = read_packing(packing)
+        for key, value in tables.get("packing", {}).items():
+            if key in pk.attrs and value != pk.attrs[key]:
+                raise BadInput(
+                    "--config",
+                    f"[packing] of {str(config)!r} has {key} = {value!r}, the packing "
+                    f"{str(packing)!r} {key} = {pk.attrs[key]!r}",
+                    "a [packing] table that agrees with --packing, or none",
+                )
         return pk, {"packing_sha256": file_digest(packing)}, None
     cfg = _settle_model(PackingConfig, PACKING_RULES, ctx, tables, "packing", config, fixed)
     return None, {"packing": cfg.model_dump()}, cfg
@@ -244,7 +252,12 @@ def _make(s: Session, cfg: PackingConfig) -> Any:
 
 def _check_length(pk: Any, cfg: Any, protocol: str) -> None:
     """Reject a run longer than `foamshear.engine.timestep.MAX_RUN_STEPS` before anything is
-    written (the rule the run itself applies)."""
+    written (the rule the run itself applies).
+
+    The error names the first of the run's length parameters (``dt``, then the cycles or the
+    strain and least time) whose default would make the run short enough, else the drive
+    (``omega``, ``shear_rate``).
+    """
     from foamshear.engine.steady import STEADY_SHORTER
     from foamshear.engine.timestep import (
         MAX_RUN_STEPS,
@@ -255,9 +268,16 @@ def _check_length(pk: Any, cfg: Any, protocol: str) -> None:
     )
     from foamshear.model.params import ParameterError
 
-    dt_max, limit = choose_dt(pk, protocol, cfg.integrator, cfg.damping, cfg.mass, cfg.dt)
+    def steps_of(c: Any) -> tuple[int, float]:
+        dt_max, _ = choose_dt(pk, protocol, c.integrator, c.damping, c.mass, c.dt)
+        if protocol == "oscillatory":
+            sps, dt = whole_steps(2 * math.pi / c.omega, c.n_phase, dt_max)
+            return sps * c.n_phase * (c.cycles + c.transient_cycles), dt
+        return math.ceil(max(c.strain / c.shear_rate, c.min_time) / dt_max), dt_max
+
     try:
         if protocol == "oscillatory":
+            _, limit = choose_dt(pk, protocol, cfg.integrator, cfg.damping, cfg.mass, cfg.dt)
             omega_max = 2 * math.pi / limit  # a period of at least one stable step
             if cfg.omega > omega_max:
                 raise ParameterError(
@@ -266,28 +286,23 @@ def _check_length(pk: Any, cfg: Any, protocol: str) -> None:
                     "this packing",
                     f"a number > 0 and <= {omega_max:.4g} [1/τ]",
                 )
-            period, cycles = 2 * math.pi / cfg.omega, cfg.cycles + cfg.transient_cycles
-            sps, dt = whole_steps(period, cfg.n_phase, dt_max)
-            name, value, shorter = "omega", cfg.omega, OSCILLATORY_SHORTER
-            if cfg.dt is not None:
-                default_dt, _ = choose_dt(pk, protocol, cfg.integrator, cfg.damping, cfg.mass)
-                if whole_steps(period, cfg.n_phase, default_dt)[0] * cfg.n_phase * cycles <= (
-                    MAX_RUN_STEPS
-                ):
-                    name, value, shorter = "dt", cfg.dt, DT_SHORTER
-            check_run_length(sps * cfg.n_phase * cycles, name, value, dt, shorter)
+            drive, lengths, shorter = "omega", ("cycles", "transient_cycles"), OSCILLATORY_SHORTER
         else:
-            t_end = max(cfg.strain / cfg.shear_rate, cfg.min_time)
-            steps = math.ceil(t_end / dt_max)
-            default_dt, _ = choose_dt(pk, protocol, cfg.integrator, cfg.damping, cfg.mass)
-            shorter = STEADY_SHORTER
-            if cfg.dt is not None and math.ceil(t_end / default_dt) <= MAX_RUN_STEPS:
-                name, value, shorter = "dt", cfg.dt, DT_SHORTER
-            elif cfg.min_time >= cfg.strain / cfg.shear_rate:
-                name, value = "min_time", cfg.min_time
-            else:
-                name, value = "shear_rate", cfg.shear_rate
-            check_run_length(steps, name, value, dt_max, shorter)
+            drive, lengths, shorter = "shear_rate", ("strain", "min_time"), STEADY_SHORTER
+        steps, dt = steps_of(cfg)
+        if steps <= MAX_RUN_STEPS:
+            return
+        name = drive
+        for p in ("dt", *lengths):
+            default = type(cfg).model_fields[p].default
+            if getattr(cfg, p) != default:
+                if steps_of(cfg.model_copy(update={p: default}))[0] <= MAX_RUN_STEPS:
+                    name = p
+                    break
+        advice = {"dt": DT_SHORTER, "cycles": "fewer cycles",
+                  "transient_cycles": "fewer transient cycles", "strain": "a smaller strain",
+                  "min_time": "a shorter min time"}.get(name, shorter)  # fmt: skip
+        check_run_length(steps, name, getattr(cfg, name), dt, advice)
     except ParameterError as exc:
         flag = "--" + exc.parameter.replace("_", "-")
         raise BadInput(flag, exc.problem, exc.allowed) from None
@@ -491,6 +506,8 @@ def _write_summary(out: Path, run: Any) -> dict[str, Any]:
             delta_bottom=tp.delta_bottom,
             t1_events=int(ds.t1_events.sum()),
         )
+    elif ds.attrs.get("protocol") == "steady":
+        summary["shear_stress_wall_second_half"] = _second_half_stress(ds)
     tmp = out / "summary.json.tmp"
     tmp.write_text(json.dumps(summary, indent=2, default=float))
     os.replace(tmp, out / "summary.json")
@@ -775,8 +792,13 @@ def _load_run(output: Path) -> Any:
     return Run.load(output)
 
 
-def _steady_line(output: Path, run: Any) -> str:
-    ds = run.dataset
+def _second_half_stress(ds: Any) -> float:
+    """The mean wall shear stress of a steady run over its second half in time [ε/σ²] (the
+    quick look of the command line; `foamshear.analysis.FlowCurve` has the full rules)."""
     half = ds.time > ds.time[-1] / 2
-    sigma = float(ds.shear_stress_wall[half].mean())
+    return float(ds.shear_stress_wall[half].mean())
+
+
+def _steady_line(output: Path, run: Any) -> str:
+    sigma = _second_half_stress(run.dataset)
     return f"{output / 'run.nc'}: wall shear stress (second half) = {sigma:.4e}"

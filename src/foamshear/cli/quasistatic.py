@@ -90,8 +90,8 @@ def run_quasistatic(
     log_file: LogFile = None,
 ) -> None:
     """Quasistatic shear: affine step, FIRE with the walls held; writes OUT/run.nc,
-    OUT/summary.json (yield stress, G0 from the initial slope, plastic events) and OUT/log.tsv
-    (a row per minimum).
+    OUT/summary.json (yield stress, the modulus of the initial slope, plastic events) and
+    OUT/log.tsv (a row per minimum).
 
     Resumable: interrupted (Ctrl-C), the same command continues from OUT/checkpoint.npz.
     """
@@ -125,6 +125,9 @@ def run_quasistatic(
         s.start()
         ckpt = output / "checkpoint.npz"
         done = [0, 0]
+        if (step := _checkpoint_step(ckpt)) is not None:
+            n = quasistatic_steps(cfg.strain_step, cfg.max_strain)
+            s.note(f"resuming from the checkpoint at step {step:,} of {n:,}")
 
         def where() -> str:
             return (
@@ -146,6 +149,18 @@ def run_quasistatic(
         summary = _summary(output, run.dataset)
         ckpt.unlink(missing_ok=True)
     s.result(_quasistatic_line(output, summary))
+
+
+def _checkpoint_step(path: Path) -> int | None:
+    """The last step a quasistatic checkpoint holds, or None (none there, or unreadable: the
+    run then says why)."""
+    import numpy as np
+
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            return int(f["step"])
+    except Exception:  # the run reports a bad checkpoint itself
+        return None
 
 
 def _quasistatic_line(output: Path, summary: dict[str, Any]) -> str:
