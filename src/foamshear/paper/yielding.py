@@ -990,6 +990,10 @@ def write_calibration_figure(path: Path, table: dict[str, Any], crossover: str) 
 
     pts = table["points"]
     exp = table["experiment"]
+    extrapolated = set()
+    if crossover == "hb10_own":  # points whose own γ̇₁₀ lies below their lowest rate
+        below = [r for r in table.get("own_crossovers", []) if r.get("hb10_extrapolated")]
+        extrapolated = {(r["geometry"], round(r["phi"], 4), round(r["damping"], 4)) for r in below}
     fig, axes = plt.subplots(2, 2, figsize=(9.0, 6.6), sharey="row")
     style = {"paper": ("o-", "tab:blue", "paper geometry (N_t = 1280, 48σ)"),
              "raft": ("s--", "tab:orange", "raft geometry (4 : 1, 36σ)")}  # fmt: skip
@@ -1008,6 +1012,11 @@ def write_calibration_figure(path: Path, table: dict[str, Any], crossover: str) 
                 y = [p[f"omega_{which}_over_omega_c[{crossover}]"] for p in sel]
                 e = [p[f"omega_{which}_over_omega_c_err[{crossover}]"] for p in sel]
                 ax.errorbar(x, y, yerr=e, fmt=fmt, color=color, ms=4, capsize=2, label=label)
+                out = [(p[var], yy) for p, yy in zip(sel, y, strict=True)
+                       if (geometry, p["phi"], p["damping"]) in extrapolated]  # fmt: skip
+                if out:
+                    ax.plot(*zip(*out, strict=True), fmt[0], ms=9, mfc="none", color="k",
+                            label="γ̇₁₀ below the rates run")  # fmt: skip
             ax.set_xlabel("b*" if var == "damping" else "φ")
             ax.set_title(f"{'φ = 0.86' if var == 'damping' else 'b* = 2'}", fontsize=9)
             if col == 0:
