@@ -104,9 +104,10 @@ CALIBRATE_RULES: dict[str, Rule] = {
     "n_sigma": Num(gt=0),
 }
 #: What ``analyze`` reads.
+_TRACKS = "tracks table (trackpy CSV/Parquet, TrackMate CSV or XML)"
 _ALLOWED_SOURCES = (
     "a video file (MP4, AVI, MOV, MKV, …), a folder of images, a multi-page TIFF, a GIF, or a "
-    "tracks table (trackpy CSV/Parquet, TrackMate CSV or XML)"
+    + _TRACKS
 )
 _TABLE_SUFFIXES = (".csv", ".parquet", ".pq", ".xml")
 #: Parameter names of the library's `InputError` as the user writes them.
@@ -124,6 +125,48 @@ def _bad(err: Exception, parameter: str = "input", allowed: str = "see --help") 
             name = "--" + name.replace("_", "-")
         return BadInput(name, " ".join(err.problem.split()), " ".join(err.allowed.split()))
     return BadInput(parameter, first_line(err), allowed)
+
+
+def _readable_sources(tables: bool = True) -> str:
+    """What the readers of `foamshear.experiment.io` and `~foamshear.experiment.video` open (and
+    ``analyze``'s track tables)."""
+    from foamshear.experiment.io import IMAGE_SUFFIXES
+    from foamshear.experiment.video import VIDEO_SUFFIXES
+
+    videos = ", ".join(s.lstrip(".") for s in VIDEO_SUFFIXES)
+    text = (
+        f"a video file FFmpeg can decode ({videos}), a folder of images "
+        f"({', '.join(s.lstrip('.') for s in IMAGE_SUFFIXES)}), a multi-page TIFF or a GIF"
+    )
+    return text.replace(" or a GIF", ", a GIF or a " + _TRACKS) if tables else text
+
+
+def _unreadable(err: Exception, source: Path, parameter: str, fallback: str) -> BadInput:
+    """The `BadInput` of a source the readers refused: a file none of them can open is said in
+    the user's words (not the decoder's), anything else as the library says it (``fallback``:
+    the allowed range of an error that names none)."""
+    from foamshear.experiment.video import is_video_path
+
+    problem = getattr(err, "problem", str(err))
+    name = repr(str(source))
+    suffix = source.suffix.lower()
+    if problem.startswith(f"cannot decode {name}"):  # the container opens, its frames do not
+        what = f"cannot decode {name}: FFmpeg opens it but cannot decode its first frame (damaged?)"
+    elif not any(problem.startswith(f"cannot read {k} {name}") for k in ("video", "TIFF")):
+        return _bad(err, parameter, fallback)
+    elif is_video_path(source):
+        what = f"cannot read video {name}: it is not a video file FFmpeg can decode (damaged?)"
+    elif suffix in (".tif", ".tiff", ".gif"):
+        kind = "GIF" if suffix == ".gif" else "TIFF"
+        what = f"cannot read video {name}: it is not a readable {kind} file"
+    else:
+        what = (
+            f"cannot read video {name}: it is not a video or image sequence foamshear reads "
+            f"({f'suffix {suffix}' if suffix else 'no suffix'})"
+        )
+    if parameter == "SOURCES":
+        return BadInput(parameter, what, _readable_sources())
+    return BadInput(parameter, what, _readable_sources(tables=False) + ", with its .meta.json")
 
 
 def _sidecars(output: Path) -> list[Path]:
@@ -221,13 +264,6 @@ def synth(
 
     s = session()
     v = settle(ctx, SYNTH_RULES, read_config(config), "experiment.synth", config)
-    given = [v[k] is not None for k in ("frames_per_period", "seconds_per_tau", "omega_c_sim")]
-    if sum(given) != 1:
-        raise BadInput(
-            "--frames-per-period",
-            f"{sum(given)} time scales given",
-            "exactly one of --frames-per-period, --seconds-per-tau, --omega-c-sim",
-        )
     for name in ("width", "height"):
         if v[name] is not None and v[name] < MIN_FRAME_PX:
             raise BadInput(
@@ -249,10 +285,26 @@ def synth(
                 f"a name ending in {', '.join(written)}, or without suffix (a folder of PNGs)",
             )
         file_output(output, what="a video name")
+    # the run, before any missing flag is asked for: a run without positions cannot be rendered
+    recorded = "a run of 'foamshear run oscillatory --record-positions'"
     try:
-        trajectory = Trajectory.from_run(open_netcdf(path))
+        dataset = open_netcdf(path)
     except (ValueError, OSError) as err:
-        raise _bad(err, "RUN_DIR", "a run recorded with --record-positions") from None
+        raise _bad(err, "RUN_DIR", recorded) from None
+    if "positions" not in dataset:
+        what = f"{str(run_dir)!r} holds a run recorded without positions"
+        raise BadInput("RUN_DIR", what, recorded)
+    try:
+        trajectory = Trajectory.from_run(dataset)
+    except (ValueError, OSError) as err:
+        raise _bad(err, "RUN_DIR", recorded) from None
+    given = [v[k] is not None for k in ("frames_per_period", "seconds_per_tau", "omega_c_sim")]
+    if sum(given) != 1:
+        raise BadInput(
+            "--frames-per-period",
+            f"{sum(given)} time scales given",
+            "exactly one of --frames-per-period, --seconds-per-tau, --omega-c-sim",
+        )
     if v["frames_per_period"] is not None:
         spt = v["frames_per_period"] / v["fps"] / (2 * math.pi / trajectory.omega)
     elif v["seconds_per_tau"] is not None:
@@ -286,7 +338,7 @@ def synth(
         raise _bad(err) from None
     rows, cols = video.frames.shape[1:]
     s.result(
-        f"wrote {output} ({video.frames.shape[0]} frames of {rows}×{cols} px, "
+        f"wrote {output} ({video.frames.shape[0]} frames, width × height = {cols} × {rows} px, "
         f"ω = {video.meta['omega']:.4g} s⁻¹) and its .meta.json, .truth.csv, .truth.nc"
     )
 
@@ -609,7 +661,10 @@ def analyze(
                     source, mm_per_px=v["mm_per_px"], length_unit=v["tracks_unit"]
                 )
             else:
-                check_source(source)
+                try:
+                    check_source(source)
+                except (ValueError, OSError) as err:
+                    raise _unreadable(err, source, "SOURCES", _ALLOWED_SOURCES) from None
         except (ValueError, OSError) as err:
             raise _bad(err, "SOURCES", _ALLOWED_SOURCES) from None
     # 2. the flags
@@ -722,13 +777,114 @@ def analyze(
         s.result(f"ω_d = {summary['omega_d']}, ω_p = {summary['omega_p']} (s⁻¹)")
 
 
+#: What `check` reads of an analysis' summary.json and of a .truth.nc.
+_DELTA_KEYS = ("total_phase", "total_phase_fit_err")
+_ANALYSIS_ALLOWED = "a folder experiment analyze wrote"
+
+
+def _recorded_command(folder: Path) -> str | None:
+    """The command whose record (``command.json``) ``folder`` holds; None without a readable one."""
+    from foamshear.cli._common import RECORD
+
+    try:
+        name = json.loads((folder / RECORD).read_text())["command"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    return name if isinstance(name, str) else None
+
+
+def _read_summary(path: Path) -> dict[str, Any] | None:
+    """The JSON object in ``path``; None if it is not readable as one."""
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def _is_analysis(summary: dict[str, Any] | None) -> bool:
+    """Whether a summary.json is one `experiment analyze` wrote (Δ and its fit error)."""
+    if summary is None:
+        return False
+    try:
+        return all(isinstance(float(summary[k]), float) for k in _DELTA_KEYS)
+    except (KeyError, TypeError, ValueError):
+        return False
+
+
+def _not_an_analysis(folder: Path, summary: dict[str, Any] | None) -> BadInput:
+    """The refusal of a folder holding output other than `experiment analyze`'s: the command that
+    wrote it where its record (or its parent's) says, else what is wrong with its summary.json."""
+    for where in (folder, folder.parent):
+        other = _recorded_command(where)
+        if other is not None and other != "experiment analyze":
+            return BadInput(
+                "ANALYSIS",
+                f"{str(folder)!r} holds the output of 'foamshear {other}', not of "
+                "'foamshear experiment analyze'",
+                _ANALYSIS_ALLOWED,
+            )
+    path = str(folder / "summary.json")
+    if summary is None:
+        return BadInput("ANALYSIS", f"{path!r} is not a JSON object", _ANALYSIS_ALLOWED)
+    if "protocol" in summary:  # a run's summary, its folder's record gone
+        what = f"{path!r} is the summary of a '{summary['protocol']}' run, not of an analysis"
+        return BadInput("ANALYSIS", what, _ANALYSIS_ALLOWED)
+    missing = [k for k in _DELTA_KEYS if k not in summary]
+    why = f"no {', '.join(missing)}" if missing else "Δ is not a number"
+    what = f"{path!r} is not the summary of 'foamshear experiment analyze' ({why})"
+    return BadInput("ANALYSIS", what, _ANALYSIS_ALLOWED)
+
+
+def _analysis_summary(analysis: Path) -> tuple[Path, dict[str, Any], Path | None]:
+    """The analysis folder ``ANALYSIS`` names, its summary and, when the analysis is the one
+    subfolder of ``analysis`` (``experiment analyze`` writes ``OUTPUT/<stem>/``), ``analysis``."""
+    if not analysis.exists():
+        raise BadInput("ANALYSIS", f"{str(analysis)!r} does not exist", _ANALYSIS_ALLOWED)
+    if analysis.is_file() and analysis.name == "summary.json":
+        analysis = analysis.parent
+    elif not analysis.is_dir():
+        raise BadInput("ANALYSIS", f"{str(analysis)!r} is a file", _ANALYSIS_ALLOWED)
+    if (analysis / "summary.json").is_file():
+        summary = _read_summary(analysis / "summary.json")
+        if _recorded_command(analysis) not in (None, "experiment analyze") or not _is_analysis(
+            summary
+        ):
+            raise _not_an_analysis(analysis, summary)
+        assert summary is not None
+        return analysis, summary, None
+    found = {}
+    for sub in sorted(p for p in analysis.iterdir() if p.is_dir() and not p.name.startswith(".")):
+        summary = _read_summary(sub / "summary.json")
+        if _recorded_command(sub) is None and _is_analysis(summary):
+            assert summary is not None
+            found[sub] = summary
+    if len(found) == 1:
+        ((sub, summary),) = found.items()
+        return sub, summary, analysis
+    if found:
+        raise BadInput(
+            "ANALYSIS",
+            f"{str(analysis)!r} holds {len(found)} analyses",
+            "one of " + ", ".join(str(p) for p in found),
+        )
+    other = _recorded_command(analysis)
+    if other is not None and other != "experiment analyze":
+        raise _not_an_analysis(analysis, None)
+    raise BadInput("ANALYSIS", f"{str(analysis)!r} holds no summary.json", _ANALYSIS_ALLOWED)
+
+
 @app.command()
 @command
 def check(
     analysis: Annotated[
         Path,
         typer.Argument(
-            metavar="ANALYSIS", help=h("an analysis folder (summary.json), as analyze writes it")
+            metavar="ANALYSIS",
+            help=h(
+                "an analysis folder (summary.json) as analyze writes it, or analyze's output "
+                "folder when it holds one analysis"
+            ),
         ),
     ],
     truth: Annotated[
@@ -756,31 +912,28 @@ def check(
 
     s = session()
     n_sigma = Num(gt=0).check("--n-sigma", n_sigma)
-    summary_path = analysis / "summary.json"
-    if not summary_path.is_file():
-        raise BadInput(
-            "ANALYSIS", f"{str(analysis)!r} holds no summary.json", "a folder analyze wrote"
-        )
-    existing_file("--truth", truth, "the <stem>.truth.nc synth wrote")
-    try:
-        video = json.loads(summary_path.read_text())
-        d_video, e_video = float(video["total_phase"]), float(video["total_phase_fit_err"])
-    except (ValueError, KeyError, TypeError, OSError) as err:
-        raise BadInput(
-            "ANALYSIS", f"{str(summary_path)!r} is not readable ({err})", "a folder analyze wrote"
-        ) from None
+    folder, summary, found_in = _analysis_summary(analysis)
+    d_video, e_video = float(summary["total_phase"]), float(summary["total_phase_fit_err"])
+    allowed = "the <stem>.truth.nc synth wrote"
+    existing_file("--truth", truth, allowed)
     try:
         attrs = open_netcdf(truth).attrs
+    except (ValueError, OSError):
+        raise BadInput("--truth", f"{str(truth)!r} is not a NetCDF file", allowed) from None
+    try:
         d_run, e_run = float(attrs["total_phase"]), float(attrs["total_phase_fit_err"])
-    except (ValueError, KeyError, TypeError, OSError) as err:
+    except (KeyError, TypeError, ValueError):
+        missing = next((k for k in _DELTA_KEYS if k not in attrs), "a number")
         raise BadInput(
-            "--truth", f"{str(truth)!r} is not readable ({err})", "the <stem>.truth.nc synth wrote"
+            "--truth", f"{str(truth)!r} is no ground truth synth wrote (no {missing})", allowed
         ) from None
     s.start()
     sigma = math.hypot(e_video, e_run)
     diff = d_video - d_run
+    used = "" if found_in is None else f"{folder} (the one analysis in {found_in}): "
     line = (
-        f"Δ video = {d_video:.4f} ± {e_video:.4f} rad, Δ run = {d_run:.4f} ± {e_run:.4f} rad: "
+        f"{used}Δ video = {d_video:.4f} ± {e_video:.4f} rad, "
+        f"Δ run = {d_run:.4f} ± {e_run:.4f} rad: "
         f"they differ by {diff:+.4f} rad = {abs(diff) / sigma if sigma > 0 else math.inf:.1f} "
         f"combined errors"
     )
@@ -845,7 +998,7 @@ def figures(
         try:
             check_source(p, parameter="--video")
         except ValueError as err:
-            raise _bad(err, "--video", "a video with its .meta.json") from None
+            raise _unreadable(err, p, "--video", "a video with its .meta.json") from None
         bare = p.with_suffix("") if p.suffix else p
         meta = bare.with_name(bare.name + ".meta.json")
         if not meta.is_file():
