@@ -1239,7 +1239,7 @@ def state_point_plan() -> list[tuple[int, float, float, int, bool, bool]]:
     6. N_t > 1280 (2880 … 23040, three seeds each): p, G₀ and φ_J (a scan of eight packings,
        4–15 min on one core at N_t ≥ 11520);
     7. σ_y of those up to `MID_STATE_POINT` (2880, 5120, 11520), smallest first; none above
-       (an AQS run of 1500 minimisations of 20,480 bubbles is some 3 core-hours).
+       (an AQS run of 1500 minimisations of 20,480 bubbles is some 3–4 core-hours).
     """
     plan: list[tuple[int, float, float, int, bool, bool]] = []
     pts = STATE_POINTS
