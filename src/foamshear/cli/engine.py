@@ -194,6 +194,14 @@ def _packing(
     return None, {"packing": cfg.model_dump()}, cfg
 
 
+def _compile_note(s: Session, pk: Any, integrator: str, threads: int | None) -> None:
+    """Say so when the run's first step will compile the kernels (a cold numba cache)."""
+    from foamshear.engine.engine import kernels_cached
+
+    if not kernels_cached(threads, pk.n_total, integrator):
+        s.note("compiling the kernels on first use of this build (1–3 min; later runs load them)")
+
+
 def _nothing_to_do(s: Session, output: Path, result: str) -> None:
     """Say that ``output`` already holds this run, finished, and print its result line."""
     s.start()
@@ -562,6 +570,7 @@ def _oscillatory(
             _check_run(pk, cfg, "oscillatory")
         claim.write_record()
         s.start()
+        _compile_note(s, pk, cfg.integrator, threads)
         start = _checkpoint_cycle(ckpt) if ckpt.is_file() else 0
         if start:
             s.note(f"resuming from the checkpoint at cycle {start} of {n_cycles}")
@@ -754,6 +763,7 @@ def run_steady(
             _check_run(pk, cfg, "steady")
         claim.write_record()
         s.start()
+        _compile_note(s, pk, cfg.integrator, threads)
         done = [0, 0]
 
         def where() -> str:

@@ -90,6 +90,7 @@ __all__ = [
     "SimulationError",
     "Trigger",
     "bin_members",
+    "kernels_cached",
 ]
 
 #: Verlet-list skin [σ].
@@ -123,6 +124,25 @@ def resolve_threads(threads: int | None, n_bubbles: int) -> int:
             f"an integer, 1 ≤ threads ≤ {most} (NUMBA_NUM_THREADS)",
         )
     return int(threads)
+
+
+def kernels_cached(threads: int | None, n_bubbles: int, integrator: str) -> bool:
+    """Whether numba's cache of this build holds the integrator kernel that an engine of
+    ``threads`` (`resolve_threads`) on ``n_bubbles`` would run; False: its first step compiles
+    the kernels (a minute or more), later runs load them."""
+    from foamshear._kernels._cache import cache_dir
+
+    blocked = resolve_threads(threads, n_bubbles) != 1
+    gear = integrator == "gear"
+    kernel = {
+        (True, True): advance_gear5_blocked,
+        (True, False): advance_verlet_blocked,
+        (False, True): advance_gear5,
+        (False, False): advance_verlet,
+    }[(blocked, gear)]
+    fn = kernel.py_func  # numba's index file: <module>.<function>-<line>.py3XX.nbi
+    name = f"{fn.__module__.rsplit('.', 1)[-1]}.{fn.__name__}"
+    return any(cache_dir().glob(f"*/{name}-*.nbi"))
 
 
 class SimulationError(RuntimeError):
