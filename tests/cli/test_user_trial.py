@@ -294,3 +294,12 @@ def test_an_interrupted_quasistatic_run_says_where_it_resumes(
     at = re.search(r"resuming from the checkpoint at step ([\d,]+) of 700", res.stderr)
     assert at is not None and 500 <= int(at[1].replace(",", "")) < 700, res
     assert not ckpt.exists()
+
+
+def test_a_misspelt_command_is_one_line_with_the_commands(tmp_path: Path) -> None:
+    res = foamshear("run", "oscilatory", cwd=tmp_path)
+    m = assert_bad_input(res, "foamshear run")
+    assert m["what"] == "no such command 'oscilatory' (did you mean 'oscillatory'?)", res
+    assert m["allowed"] == "oscillatory, quasistatic, steady", res
+    res = foamshear("zzz", cwd=tmp_path)
+    assert "no such command 'zzz'" == assert_bad_input(res, "foamshear")["what"], res

@@ -23,6 +23,7 @@ import json
 import logging
 import math
 import os
+import re
 import signal
 import sys
 import threading
@@ -989,7 +990,14 @@ def _usage_line(exc: click_exceptions.UsageError) -> str:
             allowed = f"a {getattr(ptype, 'name', 'value')}"
         return BadInput(_param_name(exc.param), exc.message.rstrip("."), allowed).line
     where = ctx.command_path if ctx is not None else "foamshear"
-    return BadInput(where, exc.format_message().rstrip("."), f"see {where} --help").line
+    message = exc.format_message()
+    unknown = re.match(r"No such command '([^']*)'\.(?: Did you mean '([^']*)'\?)?", message)
+    commands = getattr(getattr(ctx, "command", None), "commands", None)
+    if unknown is not None and commands:  # click's wording, as this module's one line
+        near = f" (did you mean {unknown[2]!r}?)" if unknown[2] else ""
+        names = ", ".join(sorted(n for n, c in commands.items() if not c.hidden))
+        return BadInput(where, f"no such command {unknown[1]!r}{near}", names).line
+    return BadInput(where, message.rstrip("."), f"see {where} --help").line
 
 
 def main(app: typer.Typer, args: Sequence[str] | None = None) -> None:
