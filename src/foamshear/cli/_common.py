@@ -994,9 +994,9 @@ def _usage_line(exc: click_exceptions.UsageError) -> str:
     unknown = re.match(r"No such command '([^']*)'\.(?: Did you mean '([^']*)'\?)?", message)
     commands = getattr(getattr(ctx, "command", None), "commands", None)
     if unknown is not None and commands:  # click's wording, as this module's one line
-        near = f" (did you mean {unknown[2]!r}?)" if unknown[2] else ""
+        hint = f" (did you mean {unknown[2]!r}?)" if unknown[2] else ""
         names = ", ".join(sorted(n for n, c in commands.items() if not c.hidden))
-        return BadInput(where, f"no such command {unknown[1]!r}{near}", names).line
+        return BadInput(where, f"no such command {unknown[1]!r}{hint}", names).line
     return BadInput(where, message.rstrip("."), f"see {where} --help").line
 
 
