@@ -81,6 +81,7 @@ __all__ = [
     "must_show_table",
     "own_crossovers",
     "point_crossover",
+    "point_key",
     "reach_cost",
     "reference_crossovers",
     "seed_row",
@@ -91,6 +92,7 @@ __all__ = [
     "state_points",
     "static_modulus",
     "step_bias",
+    "store_aqs",
     "summary_table",
     "tables",
     "write_calibration",
@@ -199,6 +201,30 @@ def aqs_record(
     if res["status"] == "complete":
         log(f"AQS {packing} {run}: {res['wall_time_s']:.0f} s, sigma_y {res['yield_stress']}")
     return Run.load(Store(root, create=False).record_dir(res["key"]))
+
+
+def store_aqs(
+    store_root: Path,
+    packing: dict[str, Any],
+    run: dict[str, Any],
+    run_missing: bool = True,
+    log: Log = print,
+) -> tuple[Any, dict[str, Any]] | None:
+    """The AQS record of a store packing and the run it is: the study's finer `AQS_RUN` where
+    that one is complete, else ``run`` (made by `aqs_record` if missing and ``run_missing``);
+    None when it is not there and not to be made."""
+    from foamshear.workflow.quasistatic import quasistatic_key
+    from foamshear.workflow.store import Store
+
+    if not run_missing and not (Path(store_root) / "store.json").is_file():
+        return None
+    store = Store(str(store_root))
+    if store.status(quasistatic_key({"packing": packing, "run": AQS_RUN})) == "complete":
+        run = AQS_RUN  # the study's finer run of this packing, where it exists
+    key = quasistatic_key({"packing": packing, "run": run})
+    if not run_missing and store.status(key) != "complete":
+        return None
+    return aqs_record(store_root, packing, run, log=log), run
 
 
 def flow_curve_down(
@@ -714,6 +740,12 @@ def calibration_scan(
     return rows
 
 
+def point_key(row: Mapping[str, Any]) -> tuple[str, float, float]:
+    """(geometry, φ, b*) of a calibration row, φ and b* rounded to 4 digits: the key that
+    `calibration_table` groups by and `own_crossovers` gives its γ̇_c under."""
+    return (str(row["geometry"]), round(float(row["phi"]), 4), round(float(row["damping"]), 4))
+
+
 def calibration_flow_dir(out: Path, geometry: str, seed: int, phi: float, damping: float) -> Path:
     """The flow curve of one calibration point (the study's own at the reference point, paper
     geometry, φ = 0.86, b* = 2)."""
@@ -753,26 +785,16 @@ def geometry_aqs(
     """The AQS run of a `geometry_packing` and its (``strain_step``, ``max_strain``), or None.
 
     The paper geometry's packings are the store's (`make_packing`, the same positions): its
-    record of `AQS_RUN`, else of `STATE_POINT_AQS_RUN` (made through the store if missing and
-    ``run_missing``).  Other geometries keep theirs in
+    record (`store_aqs` of `STATE_POINT_AQS_RUN`).  Other geometries keep theirs in
     ``OUT/geometry/aqs/{geometry}_s{seed}_phi{φ}``, a `STATE_POINT_AQS_RUN` made there if
     missing and ``run_missing`` (resumable from its checkpoint); an unjammed packing has none.
     """
     from foamshear.engine.quasistatic import simulate_quasistatic
     from foamshear.engine.simulation import Run
-    from foamshear.workflow.quasistatic import quasistatic_key
 
     if geometry == "paper":
         pk = {"n_total": 1280, "phi": phi, "size_ratio": 2.0, "aspect": 1.0, "seed": seed}
-        for aqs in (AQS_RUN, STATE_POINT_AQS_RUN):
-            where = Path(out) / "store" / "records" / quasistatic_key({"packing": pk, "run": aqs})
-            if (where / "run.nc").is_file():
-                return Run.load(where), aqs
-        if not run_missing:
-            return None
-        return aqs_record(
-            Path(out) / "store", pk, STATE_POINT_AQS_RUN, log=log
-        ), STATE_POINT_AQS_RUN
+        return store_aqs(Path(out) / "store", pk, STATE_POINT_AQS_RUN, run_missing, log=log)
     where = Path(out) / "geometry" / "aqs" / f"{geometry}_s{seed}_phi{phi:g}"
     if (where / "run.nc").is_file():
         return Run.load(where), STATE_POINT_AQS_RUN
@@ -857,8 +879,7 @@ def own_crossovers(
         per: dict[tuple[str, float, float], list[float]] = {}
         for r in rows:
             if r["status"] == "ok":
-                at = (r["geometry"], round(r["phi"], 4), round(r["damping"], 4))
-                per.setdefault(at, []).append(r[key])
+                per.setdefault(point_key(r), []).append(r[key])
         m_ref, sd_ref, _ = _mean_std(per.get(("paper", 0.86, 2.0), []))
         crossovers[name] = {}
         for at, values in per.items():
@@ -903,12 +924,9 @@ def calibration_table(
     from foamshear.experiment.calibration import calibrate
     from foamshear.paper.reference import experimental_ratios
 
-    def key(r: dict[str, Any]) -> tuple[str, float, float]:
-        return (str(r["geometry"]), round(float(r["phi"]), 4), round(float(r["damping"]), 4))
-
     groups: dict[tuple[str, float, float], list[dict[str, Any]]] = {}
     for r in rows:
-        groups.setdefault(key(r), []).append(r)
+        groups.setdefault(point_key(r), []).append(r)
     points = []
     nan = math.nan
     for (geometry, phi, b), rs in sorted(groups.items(), key=lambda kv: (kv[0][0] != "paper",
@@ -993,7 +1011,7 @@ def write_calibration_figure(path: Path, table: dict[str, Any], crossover: str) 
     extrapolated = set()
     if crossover == "hb10_own":  # points whose own γ̇₁₀ lies below their lowest rate
         below = [r for r in table.get("own_crossovers", []) if r.get("hb10_extrapolated")]
-        extrapolated = {(r["geometry"], round(r["phi"], 4), round(r["damping"], 4)) for r in below}
+        extrapolated = {point_key(r) for r in below}
     fig, axes = plt.subplots(2, 2, figsize=(9.0, 6.6), sharey="row")
     style = {"paper": ("o-", "tab:blue", "paper geometry (N_t = 1280, 48σ)"),
              "raft": ("s--", "tab:orange", "raft geometry (4 : 1, 36σ)")}  # fmt: skip
@@ -1122,7 +1140,7 @@ def state_point_seed(
     from foamshear.analysis.yielding import QuasistaticCurve
     from foamshear.model.packing import Packing
     from foamshear.model.params import OscillatoryParams, default
-    from foamshear.workflow.quasistatic import make_packing_task, quasistatic_key
+    from foamshear.workflow.quasistatic import make_packing_task
     from foamshear.workflow.store import Store, packing_key
 
     out = Path(out)
@@ -1155,13 +1173,10 @@ def state_point_seed(
     row.update(status="ok", pressure=float(packing.attrs["pressure"]), G0=g0, Ly=packing.ly)
     if aqs_run is None:
         return row
-    finer = quasistatic_key({"packing": pk, "run": AQS_RUN})
-    if Store(str(root), create=False).status(finer) == "complete":
-        aqs_run = AQS_RUN  # the study's finer run of this packing, where it exists
-    key = quasistatic_key({"packing": pk, "run": aqs_run})
-    if not run_missing and Store(str(root), create=False).status(key) != "complete":
+    found = store_aqs(root, pk, aqs_run, run_missing, log=log)
+    if found is None:
         return row
-    run = aqs_record(root, pk, aqs_run, log=log)
+    run, aqs_run = found
     qc = QuasistaticCurve().compute(run.dataset)
     gamma0 = default(OscillatoryParams, "amplitude") / packing.ly
     row.update(
