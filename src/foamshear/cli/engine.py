@@ -522,12 +522,14 @@ def _write_summary(out: Path, run: Any) -> dict[str, Any]:
     return summary
 
 
-def _checkpoint_cycle(path: Path) -> int:
+def _checkpoint_count(path: Path, name: str) -> int:
+    """Entry ``name`` of a run's checkpoint (``cycle``: oscillatory, ``step``: quasistatic),
+    0 when there is none or it is unreadable (the run then says why)."""
     import numpy as np
 
     try:
         with np.load(path, allow_pickle=False) as f:
-            return int(f["cycle"])
+            return int(f[name])
     except Exception:
         return 0
 
@@ -571,12 +573,12 @@ def _oscillatory(
         claim.write_record()
         s.start()
         _compile_note(s, pk, cfg.integrator, threads)
-        start = _checkpoint_cycle(ckpt) if ckpt.is_file() else 0
+        start = _checkpoint_count(ckpt, "cycle")
         if start:
             s.note(f"resuming from the checkpoint at cycle {start} of {n_cycles}")
 
         def where() -> str:
-            k = _checkpoint_cycle(ckpt) if ckpt.is_file() else 0
+            k = _checkpoint_count(ckpt, "cycle")
             if k == 0:
                 return (
                     f"interrupted at cycle 0 of {n_cycles}, before the first checkpoint; "

@@ -26,6 +26,7 @@ from foamshear.cli._common import (
 from foamshear.cli.engine import (
     OutputRun,
     PackingFile,
+    _checkpoint_count,
     _claim_run,
     _finished,
     _make,
@@ -125,7 +126,7 @@ def run_quasistatic(
         s.start()
         ckpt = output / "checkpoint.npz"
         done = [0, 0]
-        if (step := _checkpoint_step(ckpt)) is not None:
+        if step := _checkpoint_count(ckpt, "step"):
             n = quasistatic_steps(cfg.strain_step, cfg.max_strain)
             s.note(f"resuming from the checkpoint at step {step:,} of {n:,}")
 
@@ -149,18 +150,6 @@ def run_quasistatic(
         summary = _summary(output, run.dataset)
         ckpt.unlink(missing_ok=True)
     s.result(_quasistatic_line(output, summary))
-
-
-def _checkpoint_step(path: Path) -> int | None:
-    """The last step a quasistatic checkpoint holds, or None (none there, or unreadable: the
-    run then says why)."""
-    import numpy as np
-
-    try:
-        with np.load(path, allow_pickle=False) as f:
-            return int(f["step"])
-    except Exception:  # the run reports a bad checkpoint itself
-        return None
 
 
 def _quasistatic_line(output: Path, summary: dict[str, Any]) -> str:
