@@ -286,6 +286,65 @@ def test_the_threaded_list_build_is_the_serial_one(n, periodic_y):
     for threads in sorted({1, min(2, THREADS)}):
         numba.set_num_threads(threads)
         got = build_pairs_threaded(state, params, not periodic_y)
-        for name in ("i", "j", "shift", "sigma", "inv_sigma", "ref"):
+        for name in ("i", "j", "shift", "sigma", "inv_sigma", "ref", "walls"):
             np.testing.assert_array_equal(getattr(got, name), getattr(want, name), err_msg=name)
     numba.set_num_threads(THREADS)
+
+
+@pytest.mark.parametrize(("n", "seed", "periodic_y"), CASES)
+def test_the_listed_walls_are_those_in_a_pair(n, seed, periodic_y):
+    """``PairList.walls``: every wall bubble of some pair, and the first top-wall bubble, by
+    its index in the count over the top then the bottom wall, ascending, in both builds."""
+    pos, vel, diam, roles, lx, ly, hy = _config(n, seed, periodic_y)
+    state = kernel_state(pos, vel, diam, roles)
+    params = kernel_params(lx, ly, hy)
+    walls = np.concatenate([state.top, state.bottom]).astype(np.int64)
+    for pairs in (build_pairs(state, params, not periodic_y),
+                  build_pairs_blocked(state, params, not periodic_y)):  # fmt: skip
+        paired = set(pairs.i.tolist()) | set(pairs.j.tolist())
+        want = [k for k, i in enumerate(walls.tolist()) if k == 0 or i in paired]
+        assert pairs.walls.tolist() == want
+        if n > 1000 and not periodic_y:  # the walls' far rows touch nothing
+            assert 0 < len(want) < len(walls) / 2
+
+
+def _wall_sum(force: np.ndarray, rows: np.ndarray) -> float:
+    """Σ force[rows, 0] added one by one, in order (the threaded kernels' order)."""
+    total = 0.0
+    for f in force[rows, 0].tolist():
+        total += f
+    return total
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+@pytest.mark.parametrize("integrator", ["gear", "verlet"])
+def test_a_call_ends_with_every_wall_in_place(packing_factory, integrator, threads):
+    """The steps place only the listed walls; the state a call leaves is whole: every top-wall
+    bubble at its start moved by the wall's x_b, with the wall's velocity, the bottom at rest
+    where it started, no force on a wall bubble outside the list, the full wall-force sums."""
+    if threads > THREADS:
+        pytest.skip("numba has a single thread here")
+    packing = packing_factory(n_total=320, seed=0)
+    protocol = Steady(shear_rate=1e-2, ly=packing.ly)
+    for steps in (250, 130, 330):  # calls that end between two builds
+        e = _run(packing, protocol, integrator, threads, steps=steps)
+        assert e.n_rebuilds > 0
+        start = np.asarray(packing.positions)
+        top, bottom = packing.mask(TOP), packing.mask(BOTTOM)
+        shifted = start[top] + [e.wall_position, 0.0]
+        np.testing.assert_allclose(e.positions[top], shifted, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(e.positions[bottom], start[bottom])
+        vb = protocol.velocity(e.time)
+        np.testing.assert_allclose(e.velocities[top], np.tile([vb, 0.0], (top.sum(), 1)),
+                                   rtol=1e-14)  # fmt: skip
+        np.testing.assert_array_equal(e.velocities[bottom], 0.0)
+        st, pairs = e.state, e._pairs
+        walls = np.concatenate([st.top, st.bottom]).astype(np.int64)
+        unlisted = np.setdiff1d(walls, walls[pairs.walls.astype(np.int64)])
+        assert len(unlisted) > 0
+        np.testing.assert_array_equal(st.force[unlisted], 0.0)
+        want = _wall_sum(st.force, st.top.astype(np.int64))
+        if e.threaded:
+            assert e._obs.wall_force_top_x == want
+        else:
+            assert e._obs.wall_force_top_x == pytest.approx(want, rel=1e-12)

@@ -43,6 +43,7 @@ from .integrate import (
     _moved2,
     _not_evaluated,
     drive,
+    place_listed_walls,
     place_wall_range,
 )
 from .neighbors import (
@@ -143,7 +144,7 @@ def build_pairs_blocked(state, params, skip_wall_pairs):
         shift[m, 1] = serial.shift[k, 1]
     grouped = PairList(
         pi[order], pj[order], shift, serial.sigma[order], serial.inv_sigma[order], serial.ref,
-        blocks, block_of,
+        blocks, block_of, serial.walls,
     )  # fmt: skip
     if n > CONTACTS_FIRST_ABOVE:
         contacts_first_in(pos, grouped, CONTACTS_FIRST_SEGMENT)
@@ -220,24 +221,37 @@ def _reservoir(state, params, v_wall):
     return diss
 
 
-@njit(cache=True)
-def _observables(state, params, v_wall, energy, ncont, diss, umax):
-    """Wall forces and power of the evaluation just made: its `Observables`."""
+@njit(cache=True, inline="always")
+def _wall_force_sums(state, walls):
+    """Total force on the top and on the bottom wall bubbles [ε/σ]: (top x, top y, bottom x,
+    bottom y), summed over the listed walls ``walls`` (``PairList.walls``) in the order of
+    ``state.top`` and ``state.bottom``: the full sums, since the others carry no force.  (The
+    serial ``forces.compute_forces`` sums over all, as fast-math lets LLVM vectorise it.)"""
     force = state.force
     top = state.top
     bottom = state.bottom
-    if params.law == RESERVOIR:
-        diss += _reservoir(state, params, v_wall)
+    ntop = top.shape[0]
     ftx = 0.0
     fty = 0.0
     fbx = 0.0
     fby = 0.0
-    for k in range(top.shape[0]):
-        ftx += force[top[k], 0]
-        fty += force[top[k], 1]
-    for k in range(bottom.shape[0]):
-        fbx += force[bottom[k], 0]
-        fby += force[bottom[k], 1]
+    for m in range(walls.shape[0]):
+        k = walls[m]
+        if k < ntop:
+            ftx += force[top[k], 0]
+            fty += force[top[k], 1]
+        else:
+            fbx += force[bottom[k - ntop], 0]
+            fby += force[bottom[k - ntop], 1]
+    return ftx, fty, fbx, fby
+
+
+@njit(cache=True)
+def _observables(state, pairs, params, v_wall, energy, ncont, diss, umax):
+    """Wall forces and power of the evaluation just made: its `Observables`."""
+    if params.law == RESERVOIR:
+        diss += _reservoir(state, params, v_wall)
+    ftx, fty, fbx, fby = _wall_force_sums(state, pairs.walls)
     return Observables(
         energy, ncont, diss, ftx, fty, fbx, fby, -v_wall * ftx,
         umax if energy == energy else np.nan,
@@ -250,7 +264,7 @@ def compute_forces_blocked(state, pairs, params, v_wall):
     `build_pairs_blocked`)."""
     _zero(state.force)
     energy, ncont, diss, umax = _pair_phases(state, pairs, params)
-    return _observables(state, params, v_wall, energy, ncont, diss, umax)
+    return _observables(state, pairs, params, v_wall, energy, ncont, diss, umax)
 
 
 @njit(cache=True, fastmath=FASTMATH, parallel=True)
@@ -329,28 +343,30 @@ def sample_blocked(state, pairs, params, v_wall, stress, bins, out):
 @njit(cache=True, inline="always")
 def _forces_at(state, pairs, params, t, interior_moved):
     """``integrate._forces_at`` with the threaded kernels.  The interior forces are zero already
-    (the integrator's update pass did it); the walls' are cleared here, with their placement."""
+    (the integrator's update pass did it); the listed walls' (``pairs.walls``) are cleared
+    here, with their placement, and all walls' before a rebuild (the others carry no force)."""
     xb, vb = drive(params, t)
-    _place_walls(state, xb, vb)
+    place_listed_walls(state, pairs.walls, xb, vb, True)
     rebuild = interior_moved
     top = state.top
     skin = params.skin
     if top.shape[0] > 0 and _moved2(state.pos, pairs.ref, top[0]) > 0.25 * skin * skin:
         rebuild = True
     if rebuild:
+        _place_walls(state, xb, vb, True)
         pairs = build_pairs_blocked(state, params, True)
     energy, ncont, diss, umax = _pair_phases(state, pairs, params)
-    obs = _observables(state, params, vb, energy, ncont, diss, umax)
-    return pairs, obs, rebuild
+    obs = _observables(state, pairs, params, vb, energy, ncont, diss, umax)
+    return pairs, obs, rebuild, xb, vb
 
 
 @njit(cache=True, parallel=True)
-def _place_walls(state, xb, vb):
-    """``integrate.place_walls``, and the walls' forces zeroed, in parallel runs of `CHUNK`
-    wall bubbles (a fifth of the bubbles of a wide gap's packing)."""
+def _place_walls(state, xb, vb, clear_force):
+    """``integrate.place_walls`` (``clear_force``: and the walls' forces zeroed) in parallel
+    runs of `CHUNK` wall bubbles (a fifth of the bubbles of a wide gap's packing)."""
     nwall = state.top.shape[0] + state.bottom.shape[0]
     for c in prange((nwall + CHUNK - 1) // CHUNK):
-        place_wall_range(state, xb, vb, c * CHUNK, min(nwall, (c + 1) * CHUNK), True)
+        place_wall_range(state, xb, vb, c * CHUNK, min(nwall, (c + 1) * CHUNK), clear_force)
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
@@ -414,16 +430,20 @@ def advance_gear5_blocked(state, pairs, params, acc, step0, nsteps):
     h = 0.5 * dt * dt / params.mass
     inv_dt = 1.0 / dt
     obs = _not_evaluated()
+    xb = vb = 0.0
     if nsteps == 0:
         return pairs, acc, obs, 0
     moved2 = _gear_pass(state, pairs, h, inv_dt, True, False)
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
-        pairs, obs, rebuilt = _forces_at(state, pairs, params, t, moved2 > half_skin2)
+        pairs, obs, rebuilt, xb, vb = _forces_at(state, pairs, params, t, moved2 > half_skin2)
         if not obs.max_pair_energy <= BLOWUP_PAIR_ENERGY:  # also true for NaN
+            _place_walls(state, xb, vb, False)
             return pairs, acc, obs, s
         acc = _account(acc, obs, dt, rebuilt)
         moved2 = _gear_pass(state, pairs, h, inv_dt, False, s == nsteps - 1)
+    if nsteps > 0:  # the steps placed only the listed walls
+        _place_walls(state, xb, vb, False)
     return pairs, acc, obs, nsteps
 
 
@@ -473,16 +493,20 @@ def advance_verlet_blocked(state, pairs, params, acc, step0, nsteps):
     half_skin2 = 0.25 * skin * skin
     hdt = 0.5 * dt / params.mass
     obs = _not_evaluated()
+    xb = vb = 0.0
     if nsteps == 0:
         return pairs, acc, obs, 0
     moved2 = _verlet_pass(state, pairs, hdt, dt, False, True)
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
-        pairs, obs, rebuilt = _forces_at(state, pairs, params, t, moved2 > half_skin2)
+        pairs, obs, rebuilt, xb, vb = _forces_at(state, pairs, params, t, moved2 > half_skin2)
         if not obs.max_pair_energy <= BLOWUP_PAIR_ENERGY:  # also true for NaN
+            _place_walls(state, xb, vb, False)
             return pairs, acc, obs, s
         acc = _account(acc, obs, dt, rebuilt)
         moved2 = _verlet_pass(state, pairs, hdt, dt, True, s < nsteps - 1)
+    if nsteps > 0:  # the steps placed only the listed walls
+        _place_walls(state, xb, vb, False)
     return pairs, acc, obs, nsteps
 
 
@@ -556,7 +580,7 @@ def fire_minimize_blocked(pos, diam, fire):
         if moved2 > 0.25 * fire.skin * fire.skin:
             pairs = build_pairs_blocked(state, params, False)
         energy, ncont, diss, umax = _pair_phases(state, pairs, params)  # forces zeroed above
-        obs = _observables(state, params, 0.0, energy, ncont, diss, umax)
+        obs = _observables(state, pairs, params, 0.0, energy, ncont, diss, umax)
     return FireResult(step + 1, fmax, obs.energy)
 
 

@@ -25,6 +25,7 @@ __all__ = [
     "advance_gear5",
     "advance_verlet",
     "drive",
+    "place_listed_walls",
     "place_wall_range",
     "place_walls",
 ]
@@ -93,6 +94,39 @@ def place_wall_range(state, xb, vb, k0, k1, clear_force):
             force[i, 1] = 0.0
 
 
+@njit(cache=True)
+def place_listed_walls(state, walls, xb, vb, clear_force):
+    """`place_walls` of the wall bubbles ``walls`` only (``PairList.walls``: those that can
+    touch anything until the next list build); ``clear_force``: their forces are zeroed too.
+
+    Not inlined, like `place_walls`: compiled without fast-math, so that x0 + x_b is rounded
+    as written (inlined into a fast-math integrator it becomes a fused multiply–add with the
+    drive's product, one rounding fewer).
+    """
+    pos = state.pos
+    vel = state.vel
+    force = state.force
+    pos0 = state.pos0
+    top = state.top
+    bottom = state.bottom
+    ntop = top.shape[0]
+    for m in range(walls.shape[0]):
+        k = walls[m]
+        if k < ntop:
+            i = top[k]
+            pos[i, 0] = pos0[i, 0] + xb
+            vel[i, 0] = vb
+        else:
+            i = bottom[k - ntop]
+            pos[i, 0] = pos0[i, 0]
+            vel[i, 0] = 0.0
+        pos[i, 1] = pos0[i, 1]
+        vel[i, 1] = 0.0
+        if clear_force:
+            force[i, 0] = 0.0
+            force[i, 1] = 0.0
+
+
 @njit(cache=True, inline="always")
 def _pascal(x0, x1, x2, x3, x4):
     """Gear predictor: Taylor step of the scaled derivatives (Pascal triangle)."""
@@ -143,20 +177,23 @@ def _forces_at(state, pairs, params, t, interior_moved):
     """Walls to time t, Verlet list rebuilt if needed, forces: the shared middle of a step.
 
     ``interior_moved``: an interior bubble moved more than half the skin; the rigid top wall is
-    checked here.  Returns the (possibly rebuilt) pair list, the observables of the evaluation
-    and whether the list was rebuilt.
+    checked here.  Only the listed walls (``pairs.walls``) are placed, all of them before a
+    rebuild; the caller places all at the end of its call.  Returns the (possibly rebuilt)
+    pair list, the observables of the evaluation, whether the list was rebuilt and the wall's
+    x_b [σ] and v_b [σ/τ].
     """
     xb, vb = drive(params, t)
-    place_walls(state, xb, vb)
+    place_listed_walls(state, pairs.walls, xb, vb, False)
     rebuild = interior_moved
     top = state.top
     skin = params.skin
     if top.shape[0] > 0 and _moved2(state.pos, pairs.ref, top[0]) > 0.25 * skin * skin:
         rebuild = True
     if rebuild:
+        place_walls(state, xb, vb)
         pairs = build_pairs(state, params, True)
     obs = compute_forces(state, pairs, params, vb)
-    return pairs, obs, rebuild
+    return pairs, obs, rebuild, xb, vb
 
 
 @njit(cache=True)
@@ -233,13 +270,15 @@ def advance_gear5(state, pairs, params, acc, step0, nsteps):
     fv = state.vel.reshape(-1)
     ff = state.force.reshape(-1)
     obs = _not_evaluated()
+    xb = vb = 0.0
     for k in range(m):
         _correct_predict(f0, f1, f2, f3, f4, fv, k, 0.0, inv_dt)
     moved2 = _max_moved2(r0, pairs.ref, n_int)
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
-        pairs, obs, rebuilt = _forces_at(state, pairs, params, t, moved2 > half_skin2)
+        pairs, obs, rebuilt, xb, vb = _forces_at(state, pairs, params, t, moved2 > half_skin2)
         if not obs.max_pair_energy <= BLOWUP_PAIR_ENERGY:  # also true for NaN
+            place_walls(state, xb, vb)
             return pairs, acc, obs, s
         acc = _account(acc, obs, dt, rebuilt)
         if s == nsteps - 1:
@@ -255,6 +294,8 @@ def advance_gear5(state, pairs, params, acc, step0, nsteps):
             for k in range(m):
                 _correct_predict(f0, f1, f2, f3, f4, fv, k, h * ff[k] - f2[k], inv_dt)
             moved2 = _max_moved2(r0, pairs.ref, n_int)
+    if nsteps > 0:  # the steps placed only the listed walls
+        place_walls(state, xb, vb)
     return pairs, acc, obs, nsteps
 
 
@@ -273,6 +314,7 @@ def advance_verlet(state, pairs, params, acc, step0, nsteps):
     half_skin2 = 0.25 * skin * skin
     hdt = 0.5 * dt / params.mass
     obs = _not_evaluated()
+    xb = vb = 0.0
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
         ref = pairs.ref
@@ -282,11 +324,14 @@ def advance_verlet(state, pairs, params, acc, step0, nsteps):
                 vel[i, a] += hdt * force[i, a]
                 pos[i, a] += dt * vel[i, a]
             moved2 = max(moved2, _moved2(pos, ref, i))
-        pairs, obs, rebuilt = _forces_at(state, pairs, params, t, moved2 > half_skin2)
+        pairs, obs, rebuilt, xb, vb = _forces_at(state, pairs, params, t, moved2 > half_skin2)
         if not obs.max_pair_energy <= BLOWUP_PAIR_ENERGY:  # also true for NaN
+            place_walls(state, xb, vb)
             return pairs, acc, obs, s
         for i in range(n_int):
             for a in range(2):
                 vel[i, a] += hdt * force[i, a]
         acc = _account(acc, obs, dt, rebuilt)
+    if nsteps > 0:  # the steps placed only the listed walls
+        place_walls(state, xb, vb)
     return pairs, acc, obs, nsteps

@@ -151,7 +151,31 @@ def _build(state, params, skip_wall_pairs, threaded, contacts_first=True):
         if contacts_first and n > CONTACTS_FIRST_ABOVE:
             _contacts_first(pos, pi, pj, shift, sigma, inv_sigma, CONTACTS_FIRST_SEGMENT)
     none = np.zeros(0, np.int64)
-    return PairList(pi, pj, shift, sigma, inv_sigma, pos.copy(), none, none)
+    walls = listed_walls(state, pi, pj)
+    return PairList(pi, pj, shift, sigma, inv_sigma, pos.copy(), none, none, walls)
+
+
+@njit(cache=True)
+def listed_walls(state, pi, pj):
+    """``PairList.walls`` of the pairs ``pi``, ``pj``: the wall bubbles in a pair, and the first
+    top-wall bubble (the integrators' rebuild test reads its position), by their index in the
+    count over ``state.top`` then ``state.bottom``, ascending."""
+    top = state.top
+    bottom = state.bottom
+    ntop = top.shape[0]
+    nwall = ntop + bottom.shape[0]
+    paired = np.zeros(state.pos.shape[0], np.bool_)
+    for k in range(pi.shape[0]):
+        paired[pi[k]] = True
+        paired[pj[k]] = True
+    out = np.empty(nwall, np.uint32)
+    m = 0
+    for k in range(nwall):
+        i = top[k] if k < ntop else bottom[k - ntop]
+        if k == 0 or paired[i]:
+            out[m] = k
+            m += 1
+    return out[:m].copy()
 
 
 @njit(cache=True, parallel=True)

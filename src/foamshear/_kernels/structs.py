@@ -115,6 +115,13 @@ class PairList(NamedTuple):
         ``block_of`` holds each bubble's block.
     block_of : ndarray of shape (N,) or (0,), int64
         Block of each bubble at the build (threaded kernels only).
+    walls : ndarray of shape (n_listed,), uint32
+        The wall bubbles that are in a pair of the list, and the first top-wall bubble, by
+        their index k in the count over ``State.top`` then ``State.bottom``, ascending.  No
+        other wall bubble can touch anything before the next build, so the integrators place
+        and clear only these at every step (all walls at each build and at the end of a call),
+        and the threaded kernels sum the wall forces over these, in the order of the full
+        sums: the same numbers, bit for bit (the others add exact zeros).
     """
 
     i: NDArray[np.uint32]
@@ -125,6 +132,7 @@ class PairList(NamedTuple):
     ref: NDArray[np.float64]
     blocks: NDArray[np.int64]
     block_of: NDArray[np.int64]
+    walls: NDArray[np.uint32]
 
 
 class Params(NamedTuple):
