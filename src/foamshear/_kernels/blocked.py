@@ -115,40 +115,59 @@ def build_pairs_blocked(state, params, skip_wall_pairs):
     block_of = np.empty(n, np.int64)
     for i in range(n):
         block_of[i] = min(int((y[i] - y0) / h), nb - 1)
-    pi = serial.i
-    pj = serial.j
-    npairs = pi.shape[0]
-    owner = np.empty(npairs, np.int64)
+    owner = _owners(serial.i, serial.j, block_of, nb)
     count = np.zeros(nb + 1, np.int64)
-    for k in range(npairs):
-        bi = block_of[pi[k]]
-        bj = block_of[pj[k]]
-        b = min(bi, bj)
-        if max(bi, bj) - b > 1:  # across the periodic seam: the last block's
-            b = nb - 1
-        owner[k] = b
-        count[b + 1] += 1
+    for k in range(owner.shape[0]):
+        count[owner[k] + 1] += 1
     blocks = np.zeros(nb + 1, np.int64)
     for b in range(nb):
         blocks[b + 1] = blocks[b] + count[b + 1]
     fill = blocks[:nb].copy()
-    order = np.empty(npairs, np.int64)
-    for k in range(npairs):  # stable counting sort by block
+    order = np.empty(owner.shape[0], np.int64)
+    for k in range(owner.shape[0]):  # stable counting sort by block
         b = owner[k]
         order[fill[b]] = k
         fill[b] += 1
-    shift = np.empty_like(serial.shift)
-    for m in range(npairs):
-        k = order[m]
-        shift[m, 0] = serial.shift[k, 0]
-        shift[m, 1] = serial.shift[k, 1]
-    grouped = PairList(
-        pi[order], pj[order], shift, serial.sigma[order], serial.inv_sigma[order], serial.ref,
-        blocks, block_of, serial.walls,
-    )  # fmt: skip
+    pi, pj, shift, sigma, inv_sigma = _gather_pairs(serial.i, serial.j, serial.shift, serial.sigma,
+                                                    serial.inv_sigma, order)  # fmt: skip
+    grouped = PairList(pi, pj, shift, sigma, inv_sigma, serial.ref, blocks, block_of, serial.walls)
     if n > CONTACTS_FIRST_ABOVE:
         contacts_first_in(pos, grouped, CONTACTS_FIRST_SEGMENT)
     return grouped
+
+
+@njit(cache=True, parallel=True)
+def _owners(pi, pj, block_of, nb):
+    """The block of every pair: the lower of its bubbles' blocks, or across the periodic seam
+    (blocks 0 and nb − 1) the last."""
+    owner = np.empty(pi.shape[0], np.int64)
+    for k in prange(pi.shape[0]):
+        bi = block_of[pi[k]]
+        bj = block_of[pj[k]]
+        b = min(bi, bj)
+        owner[k] = nb - 1 if max(bi, bj) - b > 1 else b
+    return owner
+
+
+@njit(cache=True, parallel=True)
+def _gather_pairs(i0, j0, shift0, sigma0, inv_sigma0, order):
+    """The rows ``order`` of the pair arrays i, j, shift, σ_ij and 1/σ_ij (the arrays, not the
+    `PairList`: a struct's array taken inside the parallel loop counts a reference each time)."""
+    m = order.shape[0]
+    pi = np.empty(m, np.uint32)
+    pj = np.empty(m, np.uint32)
+    shift = np.empty((m, 2))
+    sigma = np.empty(m)
+    inv_sigma = np.empty(m)
+    for q in prange(m):
+        k = order[q]
+        pi[q] = i0[k]
+        pj[q] = j0[k]
+        shift[q, 0] = shift0[k, 0]
+        shift[q, 1] = shift0[k, 1]
+        sigma[q] = sigma0[k]
+        inv_sigma[q] = inv_sigma0[k]
+    return pi, pj, shift, sigma, inv_sigma
 
 
 @njit(cache=True, fastmath=FASTMATH, parallel=True)
