@@ -160,7 +160,8 @@ def test_the_finite_size_grids_of_the_phase_study():
     assert "size_large" in shared[5120] and set(shared) == {320, 1280, 5120}
     td = [p for p in spec.sweep_points() if any(g.startswith("finite_size_td") for g in p.grids)]
     by_n = {n: [p for p in td if p.packing.n_total == n] for n in (320, 5120)}
-    assert len(by_n[320]) == 27 and len(by_n[5120]) == 9 and len(td) == 36
+    assert len(by_n[320]) == 27 and len(by_n[5120]) == 27 and len(td) == 54
+    assert {p.packing.seed for p in by_n[5120]} == {0, 1, 2}
     assert {p.value("amplitude") for p in td} == {0.8}
     # N_t = 1280 at A = 0.8σ is the study's own time-domain grids: three seeds
     td1280 = [
