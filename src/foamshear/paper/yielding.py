@@ -37,6 +37,7 @@ Rules, fixed before the runs:
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -63,10 +64,12 @@ __all__ = [
     "STATE_POINTS",
     "STATE_POINT_AQS_RUN",
     "STATE_POINT_COLUMNS",
+    "TD_STUDY",
     "aqs_record",
     "calibration_flow_dir",
     "calibration_flows",
     "calibration_scan",
+    "calibration_scan_time_domain",
     "calibration_series",
     "calibration_table",
     "collapse_curves",
@@ -74,6 +77,7 @@ __all__ = [
     "flow_curve_down",
     "flow_points",
     "geometry_aqs",
+    "geometry_row_time_domain",
     "geometry_table",
     "jamming_phis",
     "jamming_scan",
@@ -95,8 +99,13 @@ __all__ = [
     "store_aqs",
     "summary_table",
     "tables",
+    "time_domain_omega",
+    "time_domain_omegas",
+    "time_domain_path",
+    "time_domain_plan",
     "write_calibration",
     "write_calibration_figure",
+    "write_calibration_time_domain",
     "write_figures",
     "write_state_point_tables",
     "write_table",
@@ -596,6 +605,18 @@ def _geometry_path(out: Path, geometry: str, seed: int, damping: float, phi: flo
     return Path(out) / "geometry" / f"{geometry}_s{seed}{at}_b{damping:g}.json"
 
 
+def _packing_numbers(p: Any, damping: float) -> dict[str, Any]:
+    """N_t, L_x, L_y [σ], φ, p [ε/σ²], G₀ = G′(ω = 10⁻⁷) [ε/σ²] of the linear response, ρ
+    [m/σ²] and ω_s = √(G₀/ρ)/L_y [1/τ] of a packing: the packing's columns of a geometry row."""
+    from foamshear.linear.response import linear_response
+
+    static = linear_response(p, [1e-7], damping=damping, particles=False)
+    g0, rho = float(static.G_storage[0]), float(static.dataset.attrs["rho"])
+    return {"n_total": p.n_total, "Lx": p.lx, "Ly": p.ly, "phi": float(p.attrs["phi"]),
+            "pressure": p.attrs["pressure"], "G0": g0, "rho": rho,
+            "omega_s": math.sqrt(g0 / rho) / p.ly}  # fmt: skip
+
+
 def geometry_row(
     out: Path,
     geometry: str,
@@ -632,12 +653,8 @@ def geometry_row(
     t0 = time.perf_counter()
     lr = linear_response(p, OMEGAS, damping=damping, particles=False)
     pm = phase_metrics(lr.omega, lr.Delta)
-    g0 = float(linear_response(p, [1e-7], damping=damping, particles=False).G_storage[0])
-    rho = float(lr.dataset.attrs["rho"])
     row = {
-        "geometry": geometry, "seed": seed, "damping": damping, "n_total": p.n_total,
-        "Lx": p.lx, "Ly": p.ly, "phi": float(p.attrs["phi"]), "pressure": p.attrs["pressure"],
-        "G0": g0, "rho": rho, "omega_s": math.sqrt(g0 / rho) / p.ly,
+        "geometry": geometry, "seed": seed, "damping": damping, **_packing_numbers(p, damping),
         "omega_p": pm.omega_p, "n": pm.n, "n_err": pm.n_err,
         "omega_d_005": lr.profile_shape(0.05).omega_d, "omega_d_01": lr.profile_shape(0.1).omega_d,
         "omega_d_lowest": lr.profile_shape(0.05, reference="lowest").omega_d,
@@ -1740,6 +1757,276 @@ def write_calibration(
     return table
 
 
+# ------------------------------------------------------------------------------------------------
+# The calibration at the paper's amplitude: the phase study's time-domain runs at both geometries
+# ------------------------------------------------------------------------------------------------
+#: The study whose time-domain runs at the paper's amplitude `geometry_row_time_domain` repeats:
+#: its run lengths, ω grid and analysis rules are read from it, not written here.
+TD_STUDY = "phase_study"
+
+
+@functools.lru_cache(maxsize=1)
+def time_domain_plan() -> tuple[tuple[float, ...], dict[str, Any], float, Any]:
+    """The phase study's time-domain runs at the paper's amplitude (contact law, its N_t = 1280
+    packing at φ = 0.86, b* = 2).
+
+    Returns
+    -------
+    omegas : tuple of float
+        Every ω [1/τ] the study ran at the default amplitude
+        (``default(OscillatoryParams, "amplitude")``) with the contact law, any seed (the union of
+        its grids), ascending.
+    run : dict
+        Their run keywords of `simulate_oscillatory` but ω, A and b* (cycles, transient cycles,
+        samples per period, bin height, damping law, step): one set, the study's (shared by
+        every call: do not change it).
+    ly : float
+        L_y [σ] of the study's packing: the gap its ω grid was chosen for.
+    analysis : AnalysisConfig
+        The study's fixed rules (fit range, m, ``td_min_points``, τ and the τ's).
+    """
+    from foamshear.model.packing import _cell_size
+    from foamshear.model.params import OscillatoryParams, default
+    from foamshear.paper.study.spec import load_study
+
+    spec = load_study(TD_STUDY)
+    amp = default(OscillatoryParams, "amplitude")
+    pts = [p for p in spec.sweep_points()
+           if p.protocol == "oscillatory" and math.isclose(p.value("amplitude"), amp)
+           and p.value("damping_law") == "contact" and p.value("n_total") == 1280]  # fmt: skip
+    runs = [{k: v for k, v in p.run.model_dump().items()
+             if k not in ("omega", "amplitude", "damping")} for p in pts]  # fmt: skip
+    if not runs or any(r != runs[0] for r in runs):
+        raise ValueError(f"{TD_STUDY}: no single set of time-domain runs at A = {amp:g}")
+    pk = pts[0].packing
+    ly = _cell_size(pk.n_total, pk.phi, pk.size_ratio, pk.aspect)[1]
+    omegas = tuple(sorted({float(p.value("omega")) for p in pts}))
+    return omegas, runs[0], ly, spec.analysis
+
+
+def time_domain_omegas(ly: float) -> tuple[float, ...]:
+    """The time-domain ω grid [1/τ] for a gap ``ly`` [σ]: the phase study's (`time_domain_plan`)
+    times L_y(study)/L_y, to 3 significant digits — ω_p, ω_d and ω_s scale as 1/L_y
+    (docs/study.md, finite size), so the grid keeps its place about them."""
+    omegas, _, ly_study, _ = time_domain_plan()
+    return tuple(float(f"{w * ly_study / ly:.3g}") for w in omegas)
+
+
+def _td_stem(geometry: str, seed: int, damping: float, phi: float, amplitude: float) -> str:
+    from foamshear.model.params import OscillatoryParams, default
+
+    at = "" if math.isclose(amplitude, default(OscillatoryParams, "amplitude")) else (
+        f"_A{amplitude:g}")  # fmt: skip
+    return _geometry_path(Path("."), geometry, seed, damping, phi).stem + at
+
+
+def time_domain_path(
+    out: Path, geometry: str, seed: int, damping: float, phi: float, amplitude: float
+) -> Path:
+    """The JSON file of one `geometry_row_time_domain` (``OUT/geometry/<row>_td.json``; its ω
+    in ``OUT/geometry/td/<row>/w<ω>.json``; A named unless it is the default)."""
+    return Path(out) / "geometry" / f"{_td_stem(geometry, seed, damping, phi, amplitude)}_td.json"
+
+
+def time_domain_omega(
+    where: Path, packing: Any, omega: float, amplitude: float, damping: float, log: Log = print
+) -> dict[str, Any]:
+    """One oscillatory run of the phase study's (`time_domain_plan`) at ω [1/τ], analysed as the
+    study's records (`foamshear.workflow.tasks.analyse_run`: Δ, δ(bottom), the normalised
+    profile f(y) = v_x(y)/v_x(L_y), T1 events), cached as ``where/w<ω>.json``.
+
+    The run keeps a checkpoint beside it (``w<ω>.npz``) until its JSON is written: a killed
+    run resumes from its last cycle, bit for bit.
+    """
+    from foamshear.engine.simulation import simulate_oscillatory
+    from foamshear.workflow.tasks import analyse_run
+
+    path = Path(where) / f"w{omega:.6g}.json"
+    if path.is_file():
+        return dict(json.loads(path.read_text()))
+    _, run_kw, _, _ = time_domain_plan()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    checkpoint = path.with_suffix(".npz")
+    t0 = time.perf_counter()
+    run = simulate_oscillatory(packing, omega=omega, amplitude=amplitude, damping=damping,
+                               checkpoint=checkpoint, **run_kw)  # fmt: skip
+    a = analyse_run(run.dataset)
+    if "error" in a:
+        raise ValueError(f"omega {omega:g}: {a['error']}")
+    attrs = run.dataset.attrs
+    res = {"omega": omega, "amplitude": amplitude, "damping": damping, **run_kw,
+           **{k: a["total_phase"][k] for k in ("Delta", "Delta_err", "Delta_cycle_spread",
+                                               "delta_bottom")},
+           "y_over_Ly": a["profile"]["y_over_Ly"], "profile": a["profile"]["profile"],
+           "profile_err": a["profile"]["profile_err"], "t1_events": a["t1_events"],
+           "steps": int(attrs["steps"]), "dt": float(attrs["dt"]),
+           "wall_s": time.perf_counter() - t0}  # fmt: skip
+    _write_json(path, res)
+    checkpoint.unlink(missing_ok=True)
+    log(f"  omega {omega:.4g}: Delta {res['Delta']:.4g} rad, {res['t1_events']} T1, "
+        f"{res['steps']} steps in {res['wall_s']:.0f} s")  # fmt: skip
+    return res
+
+
+def geometry_row_time_domain(
+    out: Path,
+    geometry: str,
+    seed: int,
+    damping: float = 2.0,
+    phi: float = 0.86,
+    omegas: Sequence[float] | None = None,
+    amplitude: float | None = None,
+    log: Log = print,
+) -> dict[str, Any]:
+    """`geometry_row`'s ω_p, n, ω_d of a packing, measured in the time domain at amplitude A.
+
+    Every ω is an oscillatory run of the phase study's time-domain rows (`time_domain_plan`:
+    its cycles, transient cycles, samples per period, bins) analysed as its records
+    (`time_domain_omega`, cached per ω); Δ(ω) and the profiles are analysed with the study's
+    rules, as its time-domain curves (`foamshear.paper.study.analysis.timedomain_tables`):
+    ω_p, n by the paper's construction on the Δ > 0 points of the fit range (`phase_metrics`
+    with ``td_min_points``), ω_d at τ = 0.05 and 0.1 from f(y) = v_x(y)/v_x(L_y) (lowest ω at
+    which f falls below y/L_y by more than τ, interpolated; SPEC's definitions of ω_p, ω_d).
+    The same packing's linear response at the same ω and with the same rules gives the
+    ``lr_*`` columns (the A → 0 limit on this grid) and ``Delta_lr``.
+
+    Parameters
+    ----------
+    out : Path
+        The study folder: the packing is `geometry_packing`'s, the row is cached as
+        `time_domain_path` (a row on disk for the same ω and A is returned as it is).
+    geometry : {"paper", "raft"}
+    seed : int
+    damping : float
+        b*.
+    phi : float
+        φ of the packing.
+    omegas : sequence of float, optional
+        Frequencies [1/τ]; default `time_domain_omegas` of the packing's gap.
+    amplitude : float, optional
+        Wall amplitude A [σ]; default the paper's, ``default(OscillatoryParams, "amplitude")``.
+    log : callable
+
+    Returns
+    -------
+    dict
+        The keys of `geometry_row` (``omega_p``, ``n``, ``n_err``, ``omega_d_005``,
+        ``omega_d_01``, ``omega_d_lowest``, the packing's N_t, L_x, L_y, φ, p, G₀, ρ, ω_s), and
+        ``amplitude``, ``omegas``, ``Delta`` [rad] with ``Delta_err`` and
+        ``Delta_cycle_spread``, ``t1_events``, ``Delta_lr``, ``max_abs_diff_lr`` [rad],
+        ``lr_omega_p``, ``lr_n``, ``lr_n_err``, ``lr_omega_d_005``, ``lr_omega_d_01``, the fit's
+        and the profile rule's ``fit_status`` and ``omega_d_status``, ``wall_s`` (the runs'
+        sum [s]) and ``steps``.  An unjammed packing gives ``status`` = "unjammed" and NaN.
+    """
+    from foamshear.linear.response import linear_response
+    from foamshear.model.params import OscillatoryParams, default
+    from foamshear.paper.study.analysis import _profile_shape
+    from foamshear.paper.study.phase import phase_metrics
+
+    amp = float(default(OscillatoryParams, "amplitude") if amplitude is None else amplitude)
+    path = time_domain_path(out, geometry, seed, damping, phi, amp)
+    want = None if omegas is None else sorted(float(w) for w in omegas)
+    if path.is_file():
+        cached = dict(json.loads(path.read_text()))
+        if want is None or cached.get("omegas") == want or cached.get("status") == "unjammed":
+            return cached
+    nan = math.nan
+    head = {"geometry": geometry, "seed": seed, "damping": damping, "amplitude": amp}
+    try:
+        p = geometry_packing(out, geometry, seed, phi)
+    except ValueError as exc:
+        if "unjammed" not in str(exc):
+            raise
+        row = {**head, "phi": phi, "status": "unjammed", "pressure": 0.0, "G0": 0.0,
+               "omega_s": 0.0, "omega_p": nan, "n": nan, "n_err": nan, "omega_d_005": nan,
+               "omega_d_01": nan, "omega_d_lowest": nan}  # fmt: skip
+        _write_json(path, row)
+        log(f"{geometry} seed {seed} phi {phi:g}: unjammed")
+        return row
+    w = np.asarray(want if want is not None else time_domain_omegas(p.ly), dtype=float)
+    _, run_kw, _, cfg = time_domain_plan()
+    where = Path(out) / "geometry" / "td" / path.stem.removesuffix("_td")
+    log(f"{geometry} seed {seed} phi {phi:g} b* {damping:g} A {amp:g}: {w.size} omega "
+        f"{w.min():.3g}…{w.max():.3g}")  # fmt: skip
+    res = [time_domain_omega(where, p, float(x), amp, damping, log) for x in w]
+    delta = np.array([r["Delta"] for r in res], dtype=float)
+    pm = phase_metrics(w, delta, cfg.fit_range, cfg.m, cfg.td_min_points)
+    shape = _profile_shape(w, res[0]["y_over_Ly"], [r["profile"] for r in res], cfg.tau,
+                           cfg.taus)  # fmt: skip
+    lr = linear_response(p, w, damping=damping, damping_law=run_kw["damping_law"],
+                         bin_height=run_kw["bin_height"], particles=False)  # fmt: skip
+    lr_pm = phase_metrics(w, lr.Delta, cfg.fit_range, cfg.m, cfg.td_min_points)
+    lr_shape = _profile_shape(w, (lr.y / lr.Ly).tolist(), list(lr.profile), cfg.tau, cfg.taus)
+    tau_d = {"005": "omega_d_tau0.05", "01": "omega_d_tau0.1"}
+    row = {
+        **head, **_packing_numbers(p, damping),
+        "omega_p": pm.omega_p, "omega_p_err": pm.omega_p_err, "n": pm.n, "n_err": pm.n_err,
+        "n_points_low": pm.n_points_low, "fit_status": pm.fit_status, "omega_0": pm.omega_0,
+        **{f"omega_d_{k}": shape[v] for k, v in tau_d.items()},
+        "omega_d_lowest": shape["omega_d_qs"], "omega_d_status": shape["omega_d_status"],
+        "static_below": shape["static_below"],
+        "omegas": w.tolist(), "Delta": delta.tolist(),
+        "Delta_err": [r["Delta_err"] for r in res],
+        "Delta_cycle_spread": [r["Delta_cycle_spread"] for r in res],
+        "t1_events": [r["t1_events"] for r in res],
+        "Delta_lr": lr.Delta.tolist(),
+        "max_abs_diff_lr": float(np.nanmax(np.abs(delta - lr.Delta))),
+        "lr_omega_p": lr_pm.omega_p, "lr_n": lr_pm.n, "lr_n_err": lr_pm.n_err,
+        "lr_fit_status": lr_pm.fit_status,
+        **{f"lr_omega_d_{k}": lr_shape[v] for k, v in tau_d.items()},
+        "run": dict(run_kw), "steps": int(sum(r["steps"] for r in res)),
+        "wall_s": float(sum(r["wall_s"] for r in res)), "status": "ok",
+    }  # fmt: skip
+    _write_json(path, row)
+    log(f"{geometry} seed {seed} phi {phi:g} b* {damping:g} A {amp:g}: omega_p "
+        f"{row['omega_p']:.3g}, n {row['n']:.3g}, omega_d {row['omega_d_01']:.3g} "
+        f"(A -> 0 on this grid: {row['lr_omega_p']:.3g}, {row['lr_omega_d_01']:.3g}); "
+        f"{row['wall_s']:.0f} s")  # fmt: skip
+    return row
+
+
+def calibration_scan_time_domain(
+    out: Path,
+    seeds: Sequence[int] = (0, 1, 2),
+    points: Sequence[tuple[float, float]] | None = None,
+    geometries: Sequence[str] = GEOMETRIES,
+    log: Log = print,
+) -> list[dict[str, Any]]:
+    """`geometry_row_time_domain` of every (φ, b*) of ``points`` (default
+    `calibration_series` ``("full")``), geometry and seed, at the paper's amplitude (resumable:
+    each ω is its own JSON file; all of one seed before the next)."""
+    rows = []
+    for seed in seeds:
+        for geometry in geometries:
+            for phi, b in calibration_series() if points is None else points:
+                rows.append(geometry_row_time_domain(out, geometry, seed, damping=b, phi=phi,
+                                                     log=log))  # fmt: skip
+    return rows
+
+
+def write_calibration_time_domain(
+    out: Path, seeds: Sequence[int] = (0, 1, 2), amplitude: float | None = None
+) -> dict[str, Any]:
+    """`calibration_table` of the time-domain rows on disk (`time_domain_path`, no new run) with
+    the crossovers of `write_calibration` (`reference_crossovers` and every point's own,
+    `own_crossovers`), as ``OUT/tables/calibration_td.json`` and ``calibration_td_points.csv``.
+    A point's ratios use the seeds it has rows for."""
+    from foamshear.model.params import OscillatoryParams, default
+
+    amp = float(default(OscillatoryParams, "amplitude") if amplitude is None else amplitude)
+    paths = [time_domain_path(out, g, s, b, phi, amp) for s in seeds for g in GEOMETRIES
+             for phi, b in calibration_series()]  # fmt: skip
+    rows = [json.loads(p.read_text()) for p in paths if p.is_file()]
+    _, own = own_crossovers(out, seeds)
+    crossovers: dict[str, Any] = {**reference_crossovers(out), **own}
+    table = calibration_table(rows, crossovers)
+    table["amplitude"] = amp
+    t = Path(out) / "tables"
+    _write_json(t / "calibration_td.json", table)
+    write_table(t / "calibration_td_points", table["points"])
+    return table
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     """``python -m foamshear.paper.yielding {study,collapse,tables,state-points,calibration}
     --out DIR``.
@@ -1750,13 +2037,17 @@ def main(argv: Sequence[str] | None = None) -> None:
     `STATE_POINTS` seed in the order of `state_point_plan`, ``calibration`` the linear response
     of every (φ, b*) of the full reproduction at both geometries and the raft calibration (after
     ``tables``: it takes γ̇_c from them), ``calibration-flows`` the flow curve of every (φ, b*)
-    of ``--geometries`` for ``--seeds`` (each point's own γ̇_c in ``calibration``).
+    of ``--geometries`` for ``--seeds`` (each point's own γ̇_c in ``calibration``),
+    ``calibration-td`` the time domain at the paper's amplitude (`geometry_row_time_domain`) of
+    ``--points`` (default: every (φ, b*) of the full reproduction) at ``--geometries`` for
+    ``--seeds`` and its calibration with the same crossovers (after ``calibration-flows``).
     """
     import argparse
 
     ap = argparse.ArgumentParser(description="AQS yield stress, phi_J, gamma_dot_c, collapse")
     ap.add_argument("what", choices=["study", "collapse", "tables", "state-points",
-                                     "calibration", "calibration-flows"])  # fmt: skip
+                                     "calibration", "calibration-flows",
+                                     "calibration-td"])  # fmt: skip
     ap.add_argument("--out", type=Path, default=Path("results/aqs"))
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--n-total", type=int, default=1280)
@@ -1766,6 +2057,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     ap.add_argument("--geometries", nargs="+", choices=GEOMETRIES, default=["paper"])
     ap.add_argument("--read-only", action="store_true",
                     help="state-points: tabulate what is on disk, start no run")  # fmt: skip
+    ap.add_argument("--points", nargs="+", default=None, metavar="PHI,B",
+                    help="calibration-td: the (phi, b*) to run, in this order")  # fmt: skip
     args = ap.parse_args(argv)
     if args.what == "state-points":
         rows = state_points(args.out, state_point_plan(), run_missing=not args.read_only)
@@ -1783,6 +2076,14 @@ def main(argv: Sequence[str] | None = None) -> None:
     if args.what == "calibration":
         calibration_scan(args.out, args.seeds)
         cal = write_calibration(args.out, args.figures, args.seeds)
+        for where, c in cal["calibration"].items():
+            print(where, c.get("best"), c.get("n_agree"))
+        return
+    if args.what == "calibration-td":
+        points = None if args.points is None else [
+            (float(a), float(b)) for a, b in (p.split(",") for p in args.points)]  # fmt: skip
+        calibration_scan_time_domain(args.out, args.seeds, points, args.geometries)
+        cal = write_calibration_time_domain(args.out, args.seeds)
         for where, c in cal["calibration"].items():
             print(where, c.get("best"), c.get("n_agree"))
         return
