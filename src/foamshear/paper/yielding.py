@@ -875,9 +875,15 @@ OWN_CROSSOVERS = {"hb10_own": "gamma_dot_hb10", "rule_own": "gamma_dot_rule"}
 
 
 def own_crossovers(
-    out: Path, seeds: Sequence[int] = (0, 1, 2), preset: str = "full"
+    out: Path,
+    seeds: Sequence[int] = (0, 1, 2),
+    preset: str = "full",
+    rows: Sequence[dict[str, Any]] | None = None,
 ) -> tuple[list[dict[str, Any]], dict[str, dict[tuple[str, float, float], tuple[float, float]]]]:
     """Every point's own γ̇_c (`point_crossover` of each seed), for `calibration_table`.
+
+    ``rows``: `point_crossover` rows already made (e.g. the ``own_crossovers`` that
+    `write_calibration` saved), taken instead of reading the flow curves again.
 
     Returns
     -------
@@ -889,8 +895,10 @@ def own_crossovers(
         standard deviation of the reference point (paper geometry, φ = 0.86, b* = 2) as its
         error.
     """
-    rows = [point_crossover(out, g, seed, phi, b) for seed in seeds
-            for g in GEOMETRIES for phi, b in calibration_series(preset)]  # fmt: skip
+    if rows is None:
+        rows = [point_crossover(out, g, seed, phi, b) for seed in seeds
+                for g in GEOMETRIES for phi, b in calibration_series(preset)]  # fmt: skip
+    rows = [r for r in rows if r["seed"] in seeds]
     crossovers: dict[str, dict[tuple[str, float, float], tuple[float, float]]] = {}
     for name, key in OWN_CROSSOVERS.items():
         per: dict[tuple[str, float, float], list[float]] = {}
@@ -2009,15 +2017,18 @@ def write_calibration_time_domain(
 ) -> dict[str, Any]:
     """`calibration_table` of the time-domain rows on disk (`time_domain_path`, no new run) with
     the crossovers of `write_calibration` (`reference_crossovers` and every point's own,
-    `own_crossovers`), as ``OUT/tables/calibration_td.json`` and ``calibration_td_points.csv``.
-    A point's ratios use the seeds it has rows for."""
+    `own_crossovers` of the `point_crossover` rows it saved in ``OUT/tables/calibration.json``;
+    read from the flow curves where that file is missing), as ``OUT/tables/calibration_td.json``
+    and ``calibration_td_points.csv``.  A point's ratios use the seeds it has rows for."""
     from foamshear.model.params import OscillatoryParams, default
 
     amp = float(default(OscillatoryParams, "amplitude") if amplitude is None else amplitude)
     paths = [time_domain_path(out, g, s, b, phi, amp) for s in seeds for g in GEOMETRIES
              for phi, b in calibration_series()]  # fmt: skip
     rows = [json.loads(p.read_text()) for p in paths if p.is_file()]
-    _, own = own_crossovers(out, seeds)
+    saved = Path(out) / "tables" / "calibration.json"
+    made = json.loads(saved.read_text()).get("own_crossovers") if saved.is_file() else None
+    _, own = own_crossovers(out, seeds, rows=made)
     crossovers: dict[str, Any] = {**reference_crossovers(out), **own}
     table = calibration_table(rows, crossovers)
     table["amplitude"] = amp
