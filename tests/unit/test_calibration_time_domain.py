@@ -80,6 +80,10 @@ def test_small_amplitude_time_domain_is_the_linear_response_and_reruns_from_cach
     )
     same = ("Delta", "Delta_lr", "omega_d_005", "omega_d_01", "omegas", "G0")
     assert all(again[k] == row[k] for k in same)
+    reordered = geometry_row_time_domain(
+        study_folder, "paper", 1, omegas=OMEGAS[::-1], amplitude=SMALL_A, log=lambda _: None
+    )
+    assert all(reordered[k] == row[k] for k in same)
     path = time_domain_path(study_folder, "paper", 1, 2.0, 0.86, SMALL_A)
     assert path.name == "paper_s1_b2_A0.01_td.json"
     path.unlink()

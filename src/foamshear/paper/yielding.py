@@ -1933,11 +1933,9 @@ def geometry_row_time_domain(
 
     amp = float(default(OscillatoryParams, "amplitude") if amplitude is None else amplitude)
     path = time_domain_path(out, geometry, seed, damping, phi, amp)
-    want = None if omegas is None else sorted(float(w) for w in omegas)
-    if path.is_file():
-        cached = dict(json.loads(path.read_text()))
-        if want is None or cached.get("omegas") == want or cached.get("status") == "unjammed":
-            return cached
+    cached = dict(json.loads(path.read_text())) if path.is_file() else {}
+    if cached.get("status") == "unjammed":
+        return cached
     nan = math.nan
     head = {"geometry": geometry, "seed": seed, "damping": damping, "amplitude": amp}
     try:
@@ -1951,7 +1949,9 @@ def geometry_row_time_domain(
         _write_json(path, row)
         log(f"{geometry} seed {seed} phi {phi:g}: unjammed")
         return row
-    w = np.asarray(want if want is not None else time_domain_omegas(p.ly), dtype=float)
+    w = np.asarray(sorted(time_domain_omegas(p.ly) if omegas is None else omegas), dtype=float)
+    if cached.get("omegas") == w.tolist():
+        return cached
     _, run_kw, _, cfg = time_domain_plan()
     where = Path(out) / "geometry" / "td" / path.stem.removesuffix("_td")
     log(f"{geometry} seed {seed} phi {phi:g} b* {damping:g} A {amp:g}: {w.size} omega "
