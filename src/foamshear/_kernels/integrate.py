@@ -67,31 +67,36 @@ def place_walls(state, xb, vb):
 
 
 @njit(cache=True, inline="always")
+def _place_wall(pos, vel, force, pos0, top, bottom, k, xb, vb, clear_force):
+    """Wall bubble k of the count over ``top`` then ``bottom`` to its place: a top-wall bubble at
+    x0 + x_b with velocity (v_b, 0), a bottom-wall one at x0 at rest; ``clear_force``: its force
+    zeroed too.  Takes the arrays, not the `State`: a struct's array taken in a loop counts a
+    reference each time."""
+    ntop = top.shape[0]
+    if k < ntop:
+        i = top[k]
+        pos[i, 0] = pos0[i, 0] + xb
+        vel[i, 0] = vb
+    else:
+        i = bottom[k - ntop]
+        pos[i, 0] = pos0[i, 0]
+        vel[i, 0] = 0.0
+    pos[i, 1] = pos0[i, 1]
+    vel[i, 1] = 0.0
+    if clear_force:
+        force[i, 0] = 0.0
+        force[i, 1] = 0.0
+
+
+@njit(cache=True, inline="always")
 def place_wall_range(state, xb, vb, k0, k1, clear_force):
     """`place_walls` of the wall bubbles ``k0 .. k1 − 1``, counted over ``state.top`` and then
     ``state.bottom``; ``clear_force``: their forces are zeroed too (the threaded twin,
     ``blocked._place_walls``, runs it in parallel runs)."""
-    pos = state.pos
-    vel = state.vel
-    force = state.force
-    pos0 = state.pos0
-    top = state.top
-    bottom = state.bottom
-    ntop = top.shape[0]
+    pos, vel, force, pos0, top, bottom = (state.pos, state.vel, state.force, state.pos0,
+                                          state.top, state.bottom)  # fmt: skip
     for k in range(k0, k1):
-        if k < ntop:
-            i = top[k]
-            pos[i, 0] = pos0[i, 0] + xb
-            vel[i, 0] = vb
-        else:
-            i = bottom[k - ntop]
-            pos[i, 0] = pos0[i, 0]
-            vel[i, 0] = 0.0
-        pos[i, 1] = pos0[i, 1]
-        vel[i, 1] = 0.0
-        if clear_force:
-            force[i, 0] = 0.0
-            force[i, 1] = 0.0
+        _place_wall(pos, vel, force, pos0, top, bottom, k, xb, vb, clear_force)
 
 
 @njit(cache=True)
@@ -103,28 +108,10 @@ def place_listed_walls(state, walls, xb, vb, clear_force):
     as written (inlined into a fast-math integrator it becomes a fused multiply–add with the
     drive's product, one rounding fewer).
     """
-    pos = state.pos
-    vel = state.vel
-    force = state.force
-    pos0 = state.pos0
-    top = state.top
-    bottom = state.bottom
-    ntop = top.shape[0]
+    pos, vel, force, pos0, top, bottom = (state.pos, state.vel, state.force, state.pos0,
+                                          state.top, state.bottom)  # fmt: skip
     for m in range(walls.shape[0]):
-        k = walls[m]
-        if k < ntop:
-            i = top[k]
-            pos[i, 0] = pos0[i, 0] + xb
-            vel[i, 0] = vb
-        else:
-            i = bottom[k - ntop]
-            pos[i, 0] = pos0[i, 0]
-            vel[i, 0] = 0.0
-        pos[i, 1] = pos0[i, 1]
-        vel[i, 1] = 0.0
-        if clear_force:
-            force[i, 0] = 0.0
-            force[i, 1] = 0.0
+        _place_wall(pos, vel, force, pos0, top, bottom, walls[m], xb, vb, clear_force)
 
 
 @njit(cache=True, inline="always")
