@@ -449,9 +449,9 @@ def advance_gear5_blocked(state, pairs, params, acc, step0, nsteps):
     h = 0.5 * dt * dt / params.mass
     inv_dt = 1.0 / dt
     obs = _not_evaluated()
-    xb = vb = 0.0
     if nsteps == 0:
         return pairs, acc, obs, 0
+    xb = vb = 0.0
     moved2 = _gear_pass(state, pairs, h, inv_dt, True, False)
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
@@ -461,8 +461,7 @@ def advance_gear5_blocked(state, pairs, params, acc, step0, nsteps):
             return pairs, acc, obs, s
         acc = _account(acc, obs, dt, rebuilt)
         moved2 = _gear_pass(state, pairs, h, inv_dt, False, s == nsteps - 1)
-    if nsteps > 0:  # the steps placed only the listed walls
-        _place_walls(state, xb, vb, False)
+    _place_walls(state, xb, vb, False)  # the steps placed only the listed walls
     return pairs, acc, obs, nsteps
 
 
@@ -512,9 +511,9 @@ def advance_verlet_blocked(state, pairs, params, acc, step0, nsteps):
     half_skin2 = 0.25 * skin * skin
     hdt = 0.5 * dt / params.mass
     obs = _not_evaluated()
-    xb = vb = 0.0
     if nsteps == 0:
         return pairs, acc, obs, 0
+    xb = vb = 0.0
     moved2 = _verlet_pass(state, pairs, hdt, dt, False, True)
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
@@ -524,8 +523,7 @@ def advance_verlet_blocked(state, pairs, params, acc, step0, nsteps):
             return pairs, acc, obs, s
         acc = _account(acc, obs, dt, rebuilt)
         moved2 = _verlet_pass(state, pairs, hdt, dt, True, s < nsteps - 1)
-    if nsteps > 0:  # the steps placed only the listed walls
-        _place_walls(state, xb, vb, False)
+    _place_walls(state, xb, vb, False)  # the steps placed only the listed walls
     return pairs, acc, obs, nsteps
 
 
