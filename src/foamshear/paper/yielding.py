@@ -1741,6 +1741,29 @@ def write_state_point_tables(out: Path, rows: Sequence[dict[str, Any]]) -> list[
     return table
 
 
+def _rows_on_disk(paths: Sequence[Path]) -> list[dict[str, Any]]:
+    """The JSON rows of those ``paths`` that exist, in order."""
+    return [json.loads(p.read_text()) for p in paths if p.is_file()]
+
+
+def _write_calibration_tables(
+    out: Path,
+    rows: Sequence[dict[str, Any]],
+    own: Mapping[str, Any],
+    stem: str,
+    **extra: Any,
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """`calibration_table` of ``rows`` with `reference_crossovers` and every point's own
+    crossovers ``own`` (`own_crossovers`), ``extra`` added, written as ``OUT/tables/<stem>.json``
+    and ``<stem>_points.csv``; returns the table and the crossovers it used."""
+    crossovers: dict[str, Any] = {**reference_crossovers(out), **own}
+    table = {**calibration_table(rows, crossovers), **extra}
+    t = Path(out) / "tables"
+    _write_json(t / f"{stem}.json", table)
+    write_table(t / f"{stem}_points", table["points"])
+    return table, crossovers
+
+
 def write_calibration(
     out: Path, figures: Path | None = None, seeds: Sequence[int] = (0, 1, 2)
 ) -> dict[str, Any]:
@@ -1748,17 +1771,12 @@ def write_calibration(
     `reference_crossovers` and `own_crossovers`, as ``OUT/tables/calibration.json``,
     ``calibration_points.csv`` and ``calibration_crossovers.csv`` (every point's own γ̇_c);
     with ``figures``, `write_calibration_figure` for each crossover."""
-    rows = [json.loads(_geometry_path(out, g, s, b, phi).read_text())
-            for s in seeds for g in GEOMETRIES for phi, b in calibration_series()
-            if _geometry_path(out, g, s, b, phi).is_file()]  # fmt: skip
+    rows = _rows_on_disk([_geometry_path(out, g, s, b, phi) for s in seeds for g in GEOMETRIES
+                          for phi, b in calibration_series()])  # fmt: skip
     own_rows, own = own_crossovers(out, seeds)
-    crossovers: dict[str, Any] = {**reference_crossovers(out), **own}
-    table = calibration_table(rows, crossovers)
-    table["own_crossovers"] = own_rows
-    t = Path(out) / "tables"
-    _write_json(t / "calibration.json", table)
-    write_table(t / "calibration_points", table["points"])
-    write_table(t / "calibration_crossovers", own_rows)
+    table, crossovers = _write_calibration_tables(out, rows, own, "calibration",
+                                                  own_crossovers=own_rows)  # fmt: skip
+    write_table(Path(out) / "tables" / "calibration_crossovers", own_rows)
     if figures is not None:
         for name in crossovers:
             write_calibration_figure(Path(figures) / f"calibration_{name}.png", table, name)
@@ -2023,19 +2041,12 @@ def write_calibration_time_domain(
     from foamshear.model.params import OscillatoryParams, default
 
     amp = float(default(OscillatoryParams, "amplitude") if amplitude is None else amplitude)
-    paths = [time_domain_path(out, g, s, b, phi, amp) for s in seeds for g in GEOMETRIES
-             for phi, b in calibration_series()]  # fmt: skip
-    rows = [json.loads(p.read_text()) for p in paths if p.is_file()]
+    rows = _rows_on_disk([time_domain_path(out, g, s, b, phi, amp) for s in seeds
+                          for g in GEOMETRIES for phi, b in calibration_series()])  # fmt: skip
     saved = Path(out) / "tables" / "calibration.json"
     made = json.loads(saved.read_text()).get("own_crossovers") if saved.is_file() else None
     _, own = own_crossovers(out, seeds, rows=made)
-    crossovers: dict[str, Any] = {**reference_crossovers(out), **own}
-    table = calibration_table(rows, crossovers)
-    table["amplitude"] = amp
-    t = Path(out) / "tables"
-    _write_json(t / "calibration_td.json", table)
-    write_table(t / "calibration_td_points", table["points"])
-    return table
+    return _write_calibration_tables(out, rows, own, "calibration_td", amplitude=amp)[0]
 
 
 def main(argv: Sequence[str] | None = None) -> None:
