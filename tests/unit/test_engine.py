@@ -174,3 +174,20 @@ def test_blow_up_stops_within_the_failing_step(small_packing, tmp_path):
     t_fail = float(str(info.value).split("t=")[1].split()[0].rstrip(":"))
     assert t_fail < 2 * np.pi / 0.5 / 8  # before the end of the first sample interval
     assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize(("integrator", "dt"), [("verlet", 0.05), ("gear", 0.01)])
+def test_a_sheared_list_lives_in_the_shear_frame(small_packing, integrator, dt):
+    """Steady shear to γ = 0.2: the list is rebuilt on the bubbles' motion relative to the
+    shear, not on the wall's: far fewer rebuilds than the wall's travel over half the skin
+    (the plain rule's least count)."""
+    from foamshear.engine import Engine
+    from foamshear.engine.engine import SKIN
+    from foamshear.model.protocols import Steady
+
+    p = small_packing
+    e = Engine(p, Steady(shear_rate=1e-3, ly=p.ly), dt, integrator=integrator, threads=1)
+    e.run(round(0.2 / 1e-3 / dt))
+    plain = e.wall_position / (0.5 * SKIN)
+    assert plain > 20
+    assert 0 < e.n_rebuilds < plain / 3

@@ -187,3 +187,82 @@ def test_a_long_list_holds_its_pairs_overlapping_first(periodic_y):
     np.testing.assert_allclose(state.force, total, rtol=0, atol=1e-12 * np.abs(total).max())
     assert obs.n_contacts == touch.sum()
     assert obs.energy == pytest.approx(0.5 * np.sum((1 - r[touch] / pairs.sigma[touch]) ** 2))
+
+
+def _contacts(pos: np.ndarray, diam: np.ndarray, lx: float, walls: np.ndarray) -> set:
+    """Brute force (NumPy): every pair i < j closer than σ_ij (x periodic with ``lx``), pairs
+    of two wall bubbles left out."""
+    d = pos[:, None, :] - pos[None, :, :]
+    d[..., 0] -= lx * np.round(d[..., 0] / lx)
+    r2 = (d**2).sum(-1)
+    sig = 0.5 * (diam[:, None] + diam[None, :])
+    i, j = np.nonzero(np.triu(r2 < sig**2, 1))
+    keep = ~(walls[i] & walls[j])
+    return set(zip(i[keep].tolist(), j[keep].tolist(), strict=True))
+
+
+@pytest.mark.parametrize(("profile", "seed"), [("affine", 0), ("affine", 1), ("plug", 0)])
+def test_the_list_expires_before_a_pair_left_out_touches(profile, seed):
+    """The rebuild rule (`list_expired`) with the top wall moving by x_b and the interior by
+    x_b·c(y) (``affine``, c of `affine_frame`, with a random walk on top) or by x_b (``plug``:
+    a slip at the bottom wall); until the rule says the list has expired, every pair in contact
+    is in it (brute force).  Under affine shear the list lives until the shear's own term,
+    g·σ_max, has used most of the skin, far beyond the plain rule's skin/2 of the wall's
+    travel; in plug flow, as long as the plain rule allows (the field's bound alone would end
+    it sooner)."""
+    from foamshear._kernels.integrate import (
+        STEADY,
+        _max_moved2,
+        affine_frame,
+        list_expired,
+        wall_shift,
+    )
+
+    rng = np.random.default_rng(seed)
+    n = 600
+    lx, ly = 3.0 * n**0.5, 2.5 * n**0.5
+    diam = rng.choice([1.0, 2.0], n)
+    pos0 = np.column_stack([rng.uniform(0, lx, n), rng.uniform(-ly / 8, 9 * ly / 8, n)])
+    roles = np.full(n, INTERIOR, np.int8)
+    roles[pos0[:, 1] < 0] = BOTTOM
+    roles[pos0[:, 1] > ly] = TOP
+    order = np.argsort(roles != INTERIOR, kind="stable")  # the interior first, as the engine
+    pos0, diam, roles = pos0[order], diam[order], roles[order]
+    state = kernel_state(pos0, np.zeros_like(pos0), diam, roles)
+    params = kernel_params(lx, ly, 0.0)._replace(drive=STEADY, drive_p0=1.0)  # x_b = t
+    skin = params.skin
+    pairs = build_pairs(state, params, True)
+    listed = set(zip(pairs.i.tolist(), pairs.j.tolist(), strict=True))
+    y_lo, inv_h, sigma_max = affine_frame(state, params)
+    top, bottom, inner = roles == TOP, roles == BOTTOM, roles == INTERIOR
+    assert y_lo == pos0[bottom, 1].max() and sigma_max == diam.max()
+    assert inv_h == pytest.approx(1.0 / (pos0[top, 1].min() - y_lo), rel=1e-15)
+    c = np.clip((pos0[:, 1] - y_lo) * inv_h, 0.0, 1.0)  # the field
+    move = c if profile == "affine" else np.where(bottom, 0.0, 1.0)
+    step, walk_step = (0.05, 5e-4) if profile == "affine" else (0.001, 0.0)
+    walk = np.zeros_like(pos0)
+    lived = 0.0
+    for xb in np.arange(step, 40.0, step):
+        walk[inner] += rng.normal(scale=walk_step, size=(inner.sum(), 2))
+        pos = pos0 + walk
+        pos[:, 0] += xb * move
+        state.pos[:] = pos
+        dxb = wall_shift(state, pairs, params, xb)
+        assert dxb == pytest.approx(xb, abs=1e-12)
+        moved2 = _max_moved2(state.pos, pairs.ref, state.n_interior, dxb, y_lo, inv_h)
+        plain = ((pos[inner] - pos0[inner]) ** 2).sum(1).max()
+        off_field = ((pos[inner] - pos0[inner] - np.outer(dxb * c[inner], [1, 0])) ** 2).sum(1)
+        assert moved2[0] == pytest.approx(plain, rel=1e-12)
+        assert moved2[1] == pytest.approx(off_field.max(), rel=1e-9, abs=1e-18)
+        if list_expired(moved2, dxb, (y_lo, inv_h, sigma_max), skin):
+            break
+        assert _contacts(pos, diam, lx, ~inner) <= listed, f"x_b = {xb:.3f}"
+        lived = xb
+    else:
+        pytest.fail("the list never expired")
+    if profile == "affine":
+        g_max = skin / sigma_max * (pos0[top, 1].min() - y_lo)  # Δx_b at which g·σ_max = skin
+        assert 0.5 * g_max < lived < g_max
+        assert lived > 10 * skin
+    else:
+        assert 0.5 * skin - 1.5 * step < lived <= 0.5 * skin

@@ -293,8 +293,8 @@ def test_the_threaded_list_build_is_the_serial_one(n, periodic_y):
 
 @pytest.mark.parametrize(("n", "seed", "periodic_y"), CASES)
 def test_the_listed_walls_are_those_in_a_pair(n, seed, periodic_y):
-    """``PairList.walls``: every wall bubble of some pair, and the first top-wall bubble, by
-    its index in the count over the top then the bottom wall, ascending, in both builds."""
+    """``PairList.walls``: every wall bubble of some pair, by its index in the count over the
+    top then the bottom wall, ascending, in both builds."""
     pos, vel, diam, roles, lx, ly, hy = _config(n, seed, periodic_y)
     state = kernel_state(pos, vel, diam, roles)
     params = kernel_params(lx, ly, hy)
@@ -302,7 +302,7 @@ def test_the_listed_walls_are_those_in_a_pair(n, seed, periodic_y):
     for pairs in (build_pairs(state, params, not periodic_y),
                   build_pairs_blocked(state, params, not periodic_y)):  # fmt: skip
         paired = set(pairs.i.tolist()) | set(pairs.j.tolist())
-        want = [k for k, i in enumerate(walls.tolist()) if k == 0 or i in paired]
+        want = [k for k, i in enumerate(walls.tolist()) if i in paired]
         assert pairs.walls.tolist() == want
         if n > 1000 and not periodic_y:  # the walls' far rows touch nothing
             assert 0 < len(want) < len(walls) / 2

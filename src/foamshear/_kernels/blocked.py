@@ -41,10 +41,14 @@ from .integrate import (
     _account,
     _correct_predict,
     _moved2,
+    _moved2_both,
     _not_evaluated,
+    affine_frame,
     drive,
+    list_expired,
     place_listed_walls,
     place_wall_range,
+    wall_shift,
 )
 from .neighbors import (
     CONTACTS_FIRST_ABOVE,
@@ -360,17 +364,12 @@ def sample_blocked(state, pairs, params, v_wall, stress, bins, out):
 
 
 @njit(cache=True, inline="always")
-def _forces_at(state, pairs, params, t, interior_moved):
+def _forces_at(state, pairs, params, t, rebuild):
     """``integrate._forces_at`` with the threaded kernels.  The interior forces are zero already
     (the integrator's update pass did it); the listed walls' (``pairs.walls``) are cleared
     here, with their placement, and all walls' before a rebuild (the others carry no force)."""
     xb, vb = drive(params, t)
     place_listed_walls(state, pairs.walls, xb, vb, True)
-    rebuild = interior_moved
-    top = state.top
-    skin = params.skin
-    if top.shape[0] > 0 and _moved2(state.pos, pairs.ref, top[0]) > 0.25 * skin * skin:
-        rebuild = True
     if rebuild:
         _place_walls(state, xb, vb, True)
         pairs = build_pairs_blocked(state, params, True)
@@ -388,11 +387,23 @@ def _place_walls(state, xb, vb, clear_force):
         place_wall_range(state, xb, vb, c * CHUNK, min(nwall, (c + 1) * CHUNK), clear_force)
 
 
+@njit(cache=True, inline="always")
+def _max_parts(part):
+    """The column maxima of the chunks' (plain, from the field) displacements [σ²]."""
+    m = 0.0
+    mf = 0.0
+    for c in range(part.shape[0]):
+        m = max(m, part[c, 0])
+        mf = max(mf, part[c, 1])
+    return m, mf
+
+
 @njit(cache=True, fastmath=FASTMATH, inline="always")
-def _gear_range(state, ref, h, inv_dt, first, last, c):
+def _gear_range(state, ref, h, inv_dt, first, last, c, dxb, y_lo, inv_h):
     """Chunk c of the interior: corrector (unless ``first``), predictor (unless ``last``), the
     forces zeroed for the next evaluation (unless ``last``); returns the largest squared
-    displacement of its bubbles since the list was built [σ²]."""
+    displacements of its bubbles since the list was built, plain and from the shear's field
+    (``integrate._moved2_both``) [σ²]."""
     f0 = state.pos.reshape(-1)
     f1 = state.r1.reshape(-1)
     f2 = state.r2.reshape(-1)
@@ -420,24 +431,25 @@ def _gear_range(state, ref, h, inv_dt, first, last, c):
             _correct_predict(f0, f1, f2, f3, f4, fv, k, h * ff[k] - f2[k], inv_dt)
             ff[k] = 0.0
     m = 0.0
+    mf = 0.0
     for i in range(np.uint64(i0), np.uint64(i1)):
-        m = max(m, _moved2(state.pos, ref, i))
-    return m
+        d2, f2 = _moved2_both(state.pos, ref, i, dxb, y_lo, inv_h)
+        m = max(m, d2)
+        mf = max(mf, f2)
+    return m, mf
 
 
 @njit(cache=True, parallel=True)
-def _gear_pass(state, pairs, h, inv_dt, first, last):
+def _gear_pass(state, pairs, h, inv_dt, first, last, dxb, y_lo, inv_h):
     """`_gear_range` over every chunk of the interior in parallel; the largest squared
-    displacement since the list was built [σ²]."""
+    displacements since the list was built, plain and from the shear's field [σ²]."""
     nch = (state.n_interior + CHUNK - 1) // CHUNK
-    part = np.zeros(nch)
+    part = np.zeros((nch, 2))
     ref = pairs.ref
     for c in prange(nch):
-        part[c] = _gear_range(state, ref, h, inv_dt, first, last, c)
-    m = 0.0
-    for c in range(nch):
-        m = max(m, part[c])
-    return m
+        part[c, 0], part[c, 1] = _gear_range(state, ref, h, inv_dt, first, last, c, dxb, y_lo,
+                                             inv_h)  # fmt: skip
+    return _max_parts(part)
 
 
 @njit(cache=True)
@@ -445,37 +457,43 @@ def advance_gear5_blocked(state, pairs, params, acc, step0, nsteps):
     """``integrate.advance_gear5`` with the threaded kernels; the same arguments and results."""
     dt = params.dt
     skin = params.skin
-    half_skin2 = 0.25 * skin * skin
     h = 0.5 * dt * dt / params.mass
     inv_dt = 1.0 / dt
     obs = _not_evaluated()
     if nsteps == 0:
         return pairs, acc, obs, 0
     xb = vb = 0.0
-    moved2 = _gear_pass(state, pairs, h, inv_dt, True, False)
+    frame = affine_frame(state, params)
+    y_lo, inv_h, _ = frame
+    dxb = wall_shift(state, pairs, params, (step0 + 1) * dt)
+    moved2 = _gear_pass(state, pairs, h, inv_dt, True, False, dxb, y_lo, inv_h)
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
-        pairs, obs, rebuilt, xb, vb = _forces_at(state, pairs, params, t, moved2 > half_skin2)
+        expired = list_expired(moved2, dxb, frame, skin)
+        pairs, obs, rebuilt, xb, vb = _forces_at(state, pairs, params, t, expired)
         if not obs.max_pair_energy <= BLOWUP_PAIR_ENERGY:  # also true for NaN
             _place_walls(state, xb, vb, False)
             return pairs, acc, obs, s
         acc = _account(acc, obs, dt, rebuilt)
-        moved2 = _gear_pass(state, pairs, h, inv_dt, False, s == nsteps - 1)
+        dxb = wall_shift(state, pairs, params, (step0 + s + 2) * dt)
+        moved2 = _gear_pass(state, pairs, h, inv_dt, False, s == nsteps - 1, dxb, y_lo, inv_h)
     _place_walls(state, xb, vb, False)  # the steps placed only the listed walls
     return pairs, acc, obs, nsteps
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
-def _verlet_range(state, ref, hdt, dt, kick_end, kick_start, c):
+def _verlet_range(state, ref, hdt, dt, kick_end, kick_start, c, dxb, y_lo, inv_h):
     """Chunk c of the interior: the closing half kick of a step (``kick_end``), then the
     opening half kick and drift of the next with the forces zeroed (``kick_start``); returns the
-    largest squared displacement of its bubbles since the list was built [σ²]."""
+    largest squared displacements of its bubbles since the list was built, plain and from the
+    shear's field (``integrate._moved2_both``) [σ²]."""
     pos = state.pos
     vel = state.vel
     force = state.force
     i0 = c * CHUNK
     i1 = min(state.n_interior, (c + 1) * CHUNK)
     m = 0.0
+    mf = 0.0
     for i in range(np.uint64(i0), np.uint64(i1)):
         for a in range(2):
             if kick_end:
@@ -484,23 +502,23 @@ def _verlet_range(state, ref, hdt, dt, kick_end, kick_start, c):
                 vel[i, a] += hdt * force[i, a]
                 pos[i, a] += dt * vel[i, a]
                 force[i, a] = 0.0
-        m = max(m, _moved2(pos, ref, i))
-    return m
+        d2, f2 = _moved2_both(pos, ref, i, dxb, y_lo, inv_h)
+        m = max(m, d2)
+        mf = max(mf, f2)
+    return m, mf
 
 
 @njit(cache=True, parallel=True)
-def _verlet_pass(state, pairs, hdt, dt, kick_end, kick_start):
+def _verlet_pass(state, pairs, hdt, dt, kick_end, kick_start, dxb, y_lo, inv_h):
     """`_verlet_range` over every chunk of the interior in parallel; the largest squared
-    displacement since the list was built [σ²]."""
+    displacements since the list was built, plain and from the shear's field [σ²]."""
     nch = (state.n_interior + CHUNK - 1) // CHUNK
-    part = np.zeros(nch)
+    part = np.zeros((nch, 2))
     ref = pairs.ref
     for c in prange(nch):
-        part[c] = _verlet_range(state, ref, hdt, dt, kick_end, kick_start, c)
-    m = 0.0
-    for c in range(nch):
-        m = max(m, part[c])
-    return m
+        part[c, 0], part[c, 1] = _verlet_range(state, ref, hdt, dt, kick_end, kick_start, c, dxb,
+                                               y_lo, inv_h)  # fmt: skip
+    return _max_parts(part)
 
 
 @njit(cache=True)
@@ -508,21 +526,25 @@ def advance_verlet_blocked(state, pairs, params, acc, step0, nsteps):
     """``integrate.advance_verlet`` with the threaded kernels; the same arguments and results."""
     dt = params.dt
     skin = params.skin
-    half_skin2 = 0.25 * skin * skin
     hdt = 0.5 * dt / params.mass
     obs = _not_evaluated()
     if nsteps == 0:
         return pairs, acc, obs, 0
     xb = vb = 0.0
-    moved2 = _verlet_pass(state, pairs, hdt, dt, False, True)
+    frame = affine_frame(state, params)
+    y_lo, inv_h, _ = frame
+    dxb = wall_shift(state, pairs, params, (step0 + 1) * dt)
+    moved2 = _verlet_pass(state, pairs, hdt, dt, False, True, dxb, y_lo, inv_h)
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
-        pairs, obs, rebuilt, xb, vb = _forces_at(state, pairs, params, t, moved2 > half_skin2)
+        expired = list_expired(moved2, dxb, frame, skin)
+        pairs, obs, rebuilt, xb, vb = _forces_at(state, pairs, params, t, expired)
         if not obs.max_pair_energy <= BLOWUP_PAIR_ENERGY:  # also true for NaN
             _place_walls(state, xb, vb, False)
             return pairs, acc, obs, s
         acc = _account(acc, obs, dt, rebuilt)
-        moved2 = _verlet_pass(state, pairs, hdt, dt, True, s < nsteps - 1)
+        dxb = wall_shift(state, pairs, params, (step0 + s + 2) * dt)
+        moved2 = _verlet_pass(state, pairs, hdt, dt, True, s < nsteps - 1, dxb, y_lo, inv_h)
     _place_walls(state, xb, vb, False)  # the steps placed only the listed walls
     return pairs, acc, obs, nsteps
 

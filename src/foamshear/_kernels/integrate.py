@@ -20,14 +20,18 @@ __all__ = [
     "BLOWUP_PAIR_ENERGY",
     "BLOWUP_RATIO",
     "FIXED",
+    "LIST_MARGIN",
     "OSCILLATORY",
     "STEADY",
     "advance_gear5",
     "advance_verlet",
+    "affine_frame",
     "drive",
+    "list_expired",
     "place_listed_walls",
     "place_wall_range",
     "place_walls",
+    "wall_shift",
 ]
 
 #: A step whose largest pair energy exceeds this (r/σ_ij < 0.1: centres nearly on top of each
@@ -150,32 +154,135 @@ def _moved2(pos, ref, i):
     return dx * dx + dy * dy
 
 
-@njit(cache=True, fastmath=FASTMATH)
-def _max_moved2(pos, ref, n):
-    """Largest squared displacement of the first n bubbles since the Verlet list was built."""
-    m = 0.0
-    for i in range(n):
-        m = max(m, _moved2(pos, ref, i))
-    return m
+@njit(cache=True)
+def affine_frame(state, params):
+    """The reference field of the list's rebuild test (`list_expired`).
+
+    Between the walls the field follows the shear: a bubble at height y at the build is
+    expected to have moved by Δx_b·c(y) along x, c(y) = clamp((y − y_lo)/(y_hi − y_lo), 0, 1),
+    where Δx_b is the top wall's shift since the build, y_hi the lowest top-wall centre and y_lo
+    the highest bottom-wall centre; every wall bubble moves exactly with it.  The field is off
+    (c = 0) with a periodic y or without both walls.
+
+    Returns
+    -------
+    y_lo : float
+        [σ].
+    inv_h : float
+        1/(y_hi − y_lo) [1/σ]; 0 where the field is off.
+    sigma_max : float
+        The largest diameter [σ]: a pair in contact is less than this apart in y.
+    """
+    diam = state.diam
+    sigma_max = 0.0
+    for i in range(diam.shape[0]):
+        sigma_max = max(sigma_max, diam[i])
+    top = state.top
+    bottom = state.bottom
+    if params.hy > 0.0 or top.shape[0] == 0 or bottom.shape[0] == 0:
+        return 0.0, 0.0, sigma_max
+    pos0 = state.pos0
+    y_hi = pos0[top[0], 1]
+    for k in range(top.shape[0]):
+        y_hi = min(y_hi, pos0[top[k], 1])
+    y_lo = pos0[bottom[0], 1]
+    for k in range(bottom.shape[0]):
+        y_lo = max(y_lo, pos0[bottom[k], 1])
+    if not y_hi > y_lo:
+        return 0.0, 0.0, sigma_max
+    return y_lo, 1.0 / (y_hi - y_lo), sigma_max
 
 
 @njit(cache=True, inline="always")
-def _forces_at(state, pairs, params, t, interior_moved):
+def wall_shift(state, pairs, params, t):
+    """Δx_b: the top wall's x_b at time t [τ] less its x_b at the build of ``pairs`` [σ]
+    (0 without a top wall)."""
+    top = state.top
+    if top.shape[0] == 0:
+        return 0.0
+    k = top[0]
+    xb, _ = drive(params, t)
+    return xb - (pairs.ref[k, 0] - state.pos0[k, 0])
+
+
+@njit(cache=True, inline="always")
+def _moved2_both(pos, ref, i, dxb, y_lo, inv_h):
+    """Squared displacement of bubble i since the list was built [σ²], plain and less the
+    reference field's (`affine_frame`, with Δx_b = ``dxb`` [σ])."""
+    c = min(max((ref[i, 1] - y_lo) * inv_h, 0.0), 1.0)
+    dx = pos[i, 0] - ref[i, 0]
+    dy = pos[i, 1] - ref[i, 1]
+    du = dx - dxb * c
+    return dx * dx + dy * dy, du * du + dy * dy
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _max_moved2(pos, ref, n, dxb, y_lo, inv_h):
+    """The largest `_moved2_both` of the first n bubbles: (plain, in the field) [σ²]."""
+    m = 0.0
+    mf = 0.0
+    for i in range(n):
+        d2, f2 = _moved2_both(pos, ref, i, dxb, y_lo, inv_h)
+        m = max(m, d2)
+        mf = max(mf, f2)
+    return m, mf
+
+
+#: Relative margin of `list_expired` on the skin, far above the rounding of Δx_b and c(y).
+LIST_MARGIN = 1e-10
+
+
+@njit(cache=True, inline="always")
+def list_expired(moved2, dxb, frame, skin):
+    """Whether the Verlet list must be rebuilt before the next force evaluation.
+
+    The list holds every pair closer than σ_ij + skin at the build, and stays valid while no
+    pair left out can have closed the skin.  Either of two bounds shows that:
+
+    - plain: every displacement, the rigid top wall's shift included, is below skin/2;
+    - in the field of `affine_frame`: relative to the build, a pair's separation changes by the
+      field's difference, at most g|Δy_ij| with g = |Δx_b|/(y_hi − y_lo), plus two
+      displacements from the field u_i, u_j ≤ u (zero for the wall bubbles).  A pair in contact
+      is less than σ_max apart in y, so less than σ_max + 2u at the build; no pair left out
+      can reach contact while 2u + g(σ_max + 2u) < skin, that is u < (skin − gσ_max)/(2(1+g)).
+
+    The list expires when neither holds: under affine shear the second lasts until the strain
+    since the build nears skin/σ_max, where the flow is far from affine the first still holds.
+
+    Parameters
+    ----------
+    moved2 : tuple of float
+        The interior's largest squared displacements since the build, plain and from the field
+        (`_max_moved2`) [σ²].
+    dxb : float
+        `wall_shift` [σ].
+    frame : tuple
+        `affine_frame`.
+    skin : float
+        [σ].
+    """
+    _, inv_h, sigma_max = frame
+    plain, off_field = moved2
+    if max(plain, dxb * dxb) <= 0.25 * skin * skin:
+        return False
+    if inv_h == 0.0:
+        return True
+    g = abs(dxb) * inv_h
+    u = 0.5 * ((1.0 - LIST_MARGIN) * skin - g * sigma_max) / (1.0 + g)
+    return u <= 0.0 or off_field > u * u
+
+
+@njit(cache=True, inline="always")
+def _forces_at(state, pairs, params, t, rebuild):
     """Walls to time t, Verlet list rebuilt if needed, forces: the shared middle of a step.
 
-    ``interior_moved``: an interior bubble moved more than half the skin; the rigid top wall is
-    checked here.  Only the listed walls (``pairs.walls``) are placed, all of them before a
-    rebuild; the caller places all at the end of its call.  Returns the (possibly rebuilt)
-    pair list, the observables of the evaluation, whether the list was rebuilt and the wall's
-    x_b [σ] and v_b [σ/τ].
+    ``rebuild``: the list has expired (`list_expired`).  Only the listed walls
+    (``pairs.walls``) are placed, all of them before a rebuild; the caller places all at the
+    end of its call.  Returns the (possibly rebuilt) pair list, the observables of the
+    evaluation, whether the list was rebuilt and the wall's x_b [σ] and v_b [σ/τ].
     """
     xb, vb = drive(params, t)
     place_listed_walls(state, pairs.walls, xb, vb, False)
-    rebuild = interior_moved
-    top = state.top
-    skin = params.skin
-    if top.shape[0] > 0 and _moved2(state.pos, pairs.ref, top[0]) > 0.25 * skin * skin:
-        rebuild = True
     if rebuild:
         place_walls(state, xb, vb)
         pairs = build_pairs(state, params, True)
@@ -238,7 +345,6 @@ def advance_gear5(state, pairs, params, acc, step0, nsteps):
     n_int = state.n_interior
     dt = params.dt
     skin = params.skin
-    half_skin2 = 0.25 * skin * skin
     h = 0.5 * dt * dt / params.mass
     inv_dt = 1.0 / dt
     # predict the first step; afterwards the corrector of step s and the predictor of step s + 1
@@ -258,12 +364,16 @@ def advance_gear5(state, pairs, params, acc, step0, nsteps):
     ff = state.force.reshape(-1)
     obs = _not_evaluated()
     xb = vb = 0.0
+    frame = affine_frame(state, params)
+    y_lo, inv_h, _ = frame
     for k in range(m):
         _correct_predict(f0, f1, f2, f3, f4, fv, k, 0.0, inv_dt)
-    moved2 = _max_moved2(r0, pairs.ref, n_int)
+    dxb = wall_shift(state, pairs, params, (step0 + 1) * dt)
+    moved2 = _max_moved2(r0, pairs.ref, n_int, dxb, y_lo, inv_h)
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
-        pairs, obs, rebuilt, xb, vb = _forces_at(state, pairs, params, t, moved2 > half_skin2)
+        expired = list_expired(moved2, dxb, frame, skin)
+        pairs, obs, rebuilt, xb, vb = _forces_at(state, pairs, params, t, expired)
         if not obs.max_pair_energy <= BLOWUP_PAIR_ENERGY:  # also true for NaN
             place_walls(state, xb, vb)
             return pairs, acc, obs, s
@@ -280,7 +390,8 @@ def advance_gear5(state, pairs, params, acc, step0, nsteps):
         else:
             for k in range(m):
                 _correct_predict(f0, f1, f2, f3, f4, fv, k, h * ff[k] - f2[k], inv_dt)
-            moved2 = _max_moved2(r0, pairs.ref, n_int)
+            dxb = wall_shift(state, pairs, params, (step0 + s + 2) * dt)
+            moved2 = _max_moved2(r0, pairs.ref, n_int, dxb, y_lo, inv_h)
     if nsteps > 0:  # the steps placed only the listed walls
         place_walls(state, xb, vb)
     return pairs, acc, obs, nsteps
@@ -298,20 +409,26 @@ def advance_verlet(state, pairs, params, acc, step0, nsteps):
     n_int = state.n_interior
     dt = params.dt
     skin = params.skin
-    half_skin2 = 0.25 * skin * skin
     hdt = 0.5 * dt / params.mass
     obs = _not_evaluated()
     xb = vb = 0.0
+    frame = affine_frame(state, params)
+    y_lo, inv_h, _ = frame
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
         ref = pairs.ref
-        moved2 = 0.0
+        dxb = wall_shift(state, pairs, params, t)
+        m = 0.0
+        mf = 0.0
         for i in range(n_int):
             for a in range(2):
                 vel[i, a] += hdt * force[i, a]
                 pos[i, a] += dt * vel[i, a]
-            moved2 = max(moved2, _moved2(pos, ref, i))
-        pairs, obs, rebuilt, xb, vb = _forces_at(state, pairs, params, t, moved2 > half_skin2)
+            d2, f2 = _moved2_both(pos, ref, i, dxb, y_lo, inv_h)
+            m = max(m, d2)
+            mf = max(mf, f2)
+        expired = list_expired((m, mf), dxb, frame, skin)
+        pairs, obs, rebuilt, xb, vb = _forces_at(state, pairs, params, t, expired)
         if not obs.max_pair_energy <= BLOWUP_PAIR_ENERGY:  # also true for NaN
             place_walls(state, xb, vb)
             return pairs, acc, obs, s

@@ -157,9 +157,8 @@ def _build(state, params, skip_wall_pairs, threaded, contacts_first=True):
 
 @njit(cache=True)
 def listed_walls(state, pi, pj):
-    """``PairList.walls`` of the pairs ``pi``, ``pj``: the wall bubbles in a pair, and the first
-    top-wall bubble (the integrators' rebuild test reads its position), by their index in the
-    count over ``state.top`` then ``state.bottom``, ascending."""
+    """``PairList.walls`` of the pairs ``pi``, ``pj``: the wall bubbles in a pair, by their
+    index in the count over ``state.top`` then ``state.bottom``, ascending."""
     top = state.top
     bottom = state.bottom
     ntop = top.shape[0]
@@ -172,7 +171,7 @@ def listed_walls(state, pi, pj):
     m = 0
     for k in range(nwall):
         i = top[k] if k < ntop else bottom[k - ntop]
-        if k == 0 or paired[i]:
+        if paired[i]:
             out[m] = k
             m += 1
     return out[:m].copy()

@@ -93,8 +93,10 @@ class State(NamedTuple):
 class PairList(NamedTuple):
     """Verlet (half) list: every pair i < j closer than σ_ij + skin, sorted by i.
 
-    Valid while no bubble has moved more than half the skin since ``ref``
-    (``neighbors.build_pairs`` builds it, the integrators rebuild it).
+    Valid while no pair left out can have closed the skin since ``ref``: in a sheared run
+    while the bubbles' displacements from the shear's reference field stay below the bound of
+    ``integrate.list_expired`` (half the skin without a field); ``neighbors.build_pairs`` builds
+    it, the integrators rebuild it.
 
     Attributes
     ----------
@@ -116,12 +118,12 @@ class PairList(NamedTuple):
     block_of : ndarray of shape (N,) or (0,), int64
         Block of each bubble at the build (threaded kernels only).
     walls : ndarray of shape (n_listed,), uint32
-        The wall bubbles that are in a pair of the list, and the first top-wall bubble, by
-        their index k in the count over ``State.top`` then ``State.bottom``, ascending.  No
-        other wall bubble can touch anything before the next build, so the integrators place
-        and clear only these at every step (all walls at each build and at the end of a call),
-        and the threaded kernels sum the wall forces over these, in the order of the full
-        sums: the same numbers, bit for bit (the others add exact zeros).
+        The wall bubbles that are in a pair of the list, by their index k in the count over
+        ``State.top`` then ``State.bottom``, ascending.  No other wall bubble can touch anything
+        before the next build, so the integrators place and clear only these at every step (all
+        walls at each build and at the end of a call), and the threaded kernels sum the wall
+        forces over these, in the order of the full sums: the same numbers, bit for bit (the
+        others add exact zeros).
     """
 
     i: NDArray[np.uint32]
