@@ -71,25 +71,31 @@ def place_walls(state, xb, vb):
 
 
 @njit(cache=True, inline="always")
-def _place_wall(pos, vel, force, pos0, top, bottom, k, xb, vb, clear_force):
-    """Wall bubble k of the count over ``top`` then ``bottom`` to its place: a top-wall bubble at
-    x0 + x_b with velocity (v_b, 0), a bottom-wall one at x0 at rest; ``clear_force``: its force
-    zeroed too.  Takes the arrays, not the `State`: a struct's array taken in a loop counts a
-    reference each time."""
+def _place_wall_run(state, walls, listed, m0, m1, xb, vb, clear_force):
+    """Wall bubbles to their place: a top-wall bubble at x0 + x_b with velocity (v_b, 0), a
+    bottom-wall one at x0 at rest; ``clear_force``: their forces zeroed too.  The bubbles are
+    k = m for m in ``m0 .. m1 − 1`` of the count over ``state.top`` then ``state.bottom``, or
+    (``listed``) k = ``walls[m]``.  The one rule of every placement; the loop is inside, so that
+    the state's arrays are taken once per call (taken per bubble, through a helper inlined in
+    the loop, their reference counts cost ≈ 25–75 ns a bubble)."""
+    pos, vel, force, pos0, top, bottom = (state.pos, state.vel, state.force, state.pos0,
+                                          state.top, state.bottom)  # fmt: skip
     ntop = top.shape[0]
-    if k < ntop:
-        i = top[k]
-        pos[i, 0] = pos0[i, 0] + xb
-        vel[i, 0] = vb
-    else:
-        i = bottom[k - ntop]
-        pos[i, 0] = pos0[i, 0]
-        vel[i, 0] = 0.0
-    pos[i, 1] = pos0[i, 1]
-    vel[i, 1] = 0.0
-    if clear_force:
-        force[i, 0] = 0.0
-        force[i, 1] = 0.0
+    for m in range(m0, m1):
+        k = np.int64(walls[m]) if listed else m
+        if k < ntop:
+            i = top[k]
+            pos[i, 0] = pos0[i, 0] + xb
+            vel[i, 0] = vb
+        else:
+            i = bottom[k - ntop]
+            pos[i, 0] = pos0[i, 0]
+            vel[i, 0] = 0.0
+        pos[i, 1] = pos0[i, 1]
+        vel[i, 1] = 0.0
+        if clear_force:
+            force[i, 0] = 0.0
+            force[i, 1] = 0.0
 
 
 @njit(cache=True, inline="always")
@@ -97,10 +103,7 @@ def place_wall_range(state, xb, vb, k0, k1, clear_force):
     """`place_walls` of the wall bubbles ``k0 .. k1 − 1``, counted over ``state.top`` and then
     ``state.bottom``; ``clear_force``: their forces are zeroed too (the threaded twin,
     ``blocked._place_walls``, runs it in parallel runs)."""
-    pos, vel, force, pos0, top, bottom = (state.pos, state.vel, state.force, state.pos0,
-                                          state.top, state.bottom)  # fmt: skip
-    for k in range(k0, k1):
-        _place_wall(pos, vel, force, pos0, top, bottom, k, xb, vb, clear_force)
+    _place_wall_run(state, state.top[:0], False, k0, k1, xb, vb, clear_force)
 
 
 @njit(cache=True)
@@ -112,10 +115,7 @@ def place_listed_walls(state, walls, xb, vb, clear_force):
     as written (inlined into a fast-math integrator it becomes a fused multiply–add with the
     drive's product, one rounding fewer).
     """
-    pos, vel, force, pos0, top, bottom = (state.pos, state.vel, state.force, state.pos0,
-                                          state.top, state.bottom)  # fmt: skip
-    for m in range(walls.shape[0]):
-        _place_wall(pos, vel, force, pos0, top, bottom, walls[m], xb, vb, clear_force)
+    _place_wall_run(state, walls, True, 0, walls.shape[0], xb, vb, clear_force)
 
 
 @njit(cache=True, inline="always")
