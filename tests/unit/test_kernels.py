@@ -249,7 +249,7 @@ def test_the_list_expires_before_a_pair_left_out_touches(profile, seed):
         state.pos[:] = pos
         dxb = wall_shift(state, pairs, params, xb)
         assert dxb == pytest.approx(xb, abs=1e-12)
-        moved2 = _max_moved2(state.pos, pairs.ref, state.n_interior, dxb, y_lo, inv_h)
+        moved2 = _max_moved2(state.pos, pairs.ref, state.n_interior, True, dxb, y_lo, inv_h)
         plain = ((pos[inner] - pos0[inner]) ** 2).sum(1).max()
         off_field = ((pos[inner] - pos0[inner] - np.outer(dxb * c[inner], [1, 0])) ** 2).sum(1)
         assert moved2[0] == pytest.approx(plain, rel=1e-12)

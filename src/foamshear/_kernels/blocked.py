@@ -44,8 +44,8 @@ from .integrate import (
     _moved2_both,
     _not_evaluated,
     affine_frame,
+    check_list,
     drive,
-    list_expired,
     place_listed_walls,
     place_wall_range,
     wall_shift,
@@ -399,7 +399,7 @@ def _max_parts(part):
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
-def _gear_range(state, ref, h, inv_dt, first, last, c, dxb, y_lo, inv_h):
+def _gear_range(state, ref, h, inv_dt, first, last, c, field, dxb, y_lo, inv_h):
     """Chunk c of the interior: corrector (unless ``first``), predictor (unless ``last``), the
     forces zeroed for the next evaluation (unless ``last``); returns the largest squared
     displacements of its bubbles since the list was built, plain and from the shear's field
@@ -435,20 +435,21 @@ def _gear_range(state, ref, h, inv_dt, first, last, c, dxb, y_lo, inv_h):
     for i in range(np.uint64(i0), np.uint64(i1)):
         d2, f2 = _moved2_both(state.pos, ref, i, dxb, y_lo, inv_h)
         m = max(m, d2)
-        mf = max(mf, f2)
+        if field:
+            mf = max(mf, f2)
     return m, mf
 
 
 @njit(cache=True, parallel=True)
-def _gear_pass(state, pairs, h, inv_dt, first, last, dxb, y_lo, inv_h):
+def _gear_pass(state, pairs, h, inv_dt, first, last, field, dxb, y_lo, inv_h):
     """`_gear_range` over every chunk of the interior in parallel; the largest squared
     displacements since the list was built, plain and from the shear's field [σ²]."""
     nch = (state.n_interior + CHUNK - 1) // CHUNK
     part = np.zeros((nch, 2))
     ref = pairs.ref
     for c in prange(nch):
-        part[c, 0], part[c, 1] = _gear_range(state, ref, h, inv_dt, first, last, c, dxb, y_lo,
-                                             inv_h)  # fmt: skip
+        part[c, 0], part[c, 1] = _gear_range(state, ref, h, inv_dt, first, last, c, field, dxb,
+                                             y_lo, inv_h)  # fmt: skip
     return _max_parts(part)
 
 
@@ -465,24 +466,27 @@ def advance_gear5_blocked(state, pairs, params, acc, step0, nsteps):
     xb = vb = 0.0
     frame = affine_frame(state, params)
     y_lo, inv_h, _ = frame
+    field = False
     dxb = wall_shift(state, pairs, params, (step0 + 1) * dt)
-    moved2 = _gear_pass(state, pairs, h, inv_dt, True, False, dxb, y_lo, inv_h)
+    moved2 = _gear_pass(state, pairs, h, inv_dt, True, False, field, dxb, y_lo, inv_h)
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
-        expired = list_expired(moved2, dxb, frame, skin)
+        expired, field = check_list(moved2, field, state, pairs, dxb, frame, skin)
         pairs, obs, rebuilt, xb, vb = _forces_at(state, pairs, params, t, expired)
+        field = field and not rebuilt
         if not obs.max_pair_energy <= BLOWUP_PAIR_ENERGY:  # also true for NaN
             _place_walls(state, xb, vb, False)
             return pairs, acc, obs, s
         acc = _account(acc, obs, dt, rebuilt)
         dxb = wall_shift(state, pairs, params, (step0 + s + 2) * dt)
-        moved2 = _gear_pass(state, pairs, h, inv_dt, False, s == nsteps - 1, dxb, y_lo, inv_h)
+        moved2 = _gear_pass(state, pairs, h, inv_dt, False, s == nsteps - 1, field, dxb, y_lo,
+                            inv_h)  # fmt: skip
     _place_walls(state, xb, vb, False)  # the steps placed only the listed walls
     return pairs, acc, obs, nsteps
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
-def _verlet_range(state, ref, hdt, dt, kick_end, kick_start, c, dxb, y_lo, inv_h):
+def _verlet_range(state, ref, hdt, dt, kick_end, kick_start, c, field, dxb, y_lo, inv_h):
     """Chunk c of the interior: the closing half kick of a step (``kick_end``), then the
     opening half kick and drift of the next with the forces zeroed (``kick_start``); returns the
     largest squared displacements of its bubbles since the list was built, plain and from the
@@ -504,20 +508,21 @@ def _verlet_range(state, ref, hdt, dt, kick_end, kick_start, c, dxb, y_lo, inv_h
                 force[i, a] = 0.0
         d2, f2 = _moved2_both(pos, ref, i, dxb, y_lo, inv_h)
         m = max(m, d2)
-        mf = max(mf, f2)
+        if field:
+            mf = max(mf, f2)
     return m, mf
 
 
 @njit(cache=True, parallel=True)
-def _verlet_pass(state, pairs, hdt, dt, kick_end, kick_start, dxb, y_lo, inv_h):
+def _verlet_pass(state, pairs, hdt, dt, kick_end, kick_start, field, dxb, y_lo, inv_h):
     """`_verlet_range` over every chunk of the interior in parallel; the largest squared
     displacements since the list was built, plain and from the shear's field [σ²]."""
     nch = (state.n_interior + CHUNK - 1) // CHUNK
     part = np.zeros((nch, 2))
     ref = pairs.ref
     for c in prange(nch):
-        part[c, 0], part[c, 1] = _verlet_range(state, ref, hdt, dt, kick_end, kick_start, c, dxb,
-                                               y_lo, inv_h)  # fmt: skip
+        part[c, 0], part[c, 1] = _verlet_range(state, ref, hdt, dt, kick_end, kick_start, c,
+                                               field, dxb, y_lo, inv_h)  # fmt: skip
     return _max_parts(part)
 
 
@@ -533,18 +538,21 @@ def advance_verlet_blocked(state, pairs, params, acc, step0, nsteps):
     xb = vb = 0.0
     frame = affine_frame(state, params)
     y_lo, inv_h, _ = frame
+    field = False
     dxb = wall_shift(state, pairs, params, (step0 + 1) * dt)
-    moved2 = _verlet_pass(state, pairs, hdt, dt, False, True, dxb, y_lo, inv_h)
+    moved2 = _verlet_pass(state, pairs, hdt, dt, False, True, field, dxb, y_lo, inv_h)
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
-        expired = list_expired(moved2, dxb, frame, skin)
+        expired, field = check_list(moved2, field, state, pairs, dxb, frame, skin)
         pairs, obs, rebuilt, xb, vb = _forces_at(state, pairs, params, t, expired)
+        field = field and not rebuilt
         if not obs.max_pair_energy <= BLOWUP_PAIR_ENERGY:  # also true for NaN
             _place_walls(state, xb, vb, False)
             return pairs, acc, obs, s
         acc = _account(acc, obs, dt, rebuilt)
         dxb = wall_shift(state, pairs, params, (step0 + s + 2) * dt)
-        moved2 = _verlet_pass(state, pairs, hdt, dt, True, s < nsteps - 1, dxb, y_lo, inv_h)
+        moved2 = _verlet_pass(state, pairs, hdt, dt, True, s < nsteps - 1, field, dxb, y_lo,
+                              inv_h)  # fmt: skip
     _place_walls(state, xb, vb, False)  # the steps placed only the listed walls
     return pairs, acc, obs, nsteps
 

@@ -26,6 +26,7 @@ __all__ = [
     "advance_gear5",
     "advance_verlet",
     "affine_frame",
+    "check_list",
     "drive",
     "list_expired",
     "place_listed_walls",
@@ -217,15 +218,33 @@ def _moved2_both(pos, ref, i, dxb, y_lo, inv_h):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _max_moved2(pos, ref, n, dxb, y_lo, inv_h):
-    """The largest `_moved2_both` of the first n bubbles: (plain, in the field) [σ²]."""
+def _max_moved2(pos, ref, n, field, dxb, y_lo, inv_h):
+    """The largest `_moved2_both` of the first n bubbles: (plain, from the field) [σ²]; without
+    ``field`` the second is not computed (0)."""
     m = 0.0
     mf = 0.0
     for i in range(n):
         d2, f2 = _moved2_both(pos, ref, i, dxb, y_lo, inv_h)
         m = max(m, d2)
-        mf = max(mf, f2)
+        if field:
+            mf = max(mf, f2)
     return m, mf
+
+
+@njit(cache=True, inline="always")
+def check_list(moved2, field, state, pairs, dxb, frame, skin):
+    """`list_expired`, with the displacements from the field computed only once the plain bound
+    has failed for this list: the update passes leave them out (``field`` False: they cost a
+    third of a pass) until then, and the first time they are needed this computes them.
+
+    Returns whether the list has expired and ``field`` for the next passes (until a rebuild).
+    """
+    y_lo, inv_h, _ = frame
+    m, mf = moved2
+    if not field and inv_h > 0.0 and max(m, dxb * dxb) > 0.25 * skin * skin:
+        mf = _max_moved2(state.pos, pairs.ref, state.n_interior, True, dxb, y_lo, inv_h)[1]
+        field = True
+    return list_expired((m, mf), dxb, frame, skin), field
 
 
 #: Relative margin of `list_expired` on the skin, far above the rounding of Δx_b and c(y).
@@ -368,12 +387,14 @@ def advance_gear5(state, pairs, params, acc, step0, nsteps):
     y_lo, inv_h, _ = frame
     for k in range(m):
         _correct_predict(f0, f1, f2, f3, f4, fv, k, 0.0, inv_dt)
+    field = False
     dxb = wall_shift(state, pairs, params, (step0 + 1) * dt)
-    moved2 = _max_moved2(r0, pairs.ref, n_int, dxb, y_lo, inv_h)
+    moved2 = _max_moved2(r0, pairs.ref, n_int, field, dxb, y_lo, inv_h)
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
-        expired = list_expired(moved2, dxb, frame, skin)
+        expired, field = check_list(moved2, field, state, pairs, dxb, frame, skin)
         pairs, obs, rebuilt, xb, vb = _forces_at(state, pairs, params, t, expired)
+        field = field and not rebuilt
         if not obs.max_pair_energy <= BLOWUP_PAIR_ENERGY:  # also true for NaN
             place_walls(state, xb, vb)
             return pairs, acc, obs, s
@@ -391,7 +412,7 @@ def advance_gear5(state, pairs, params, acc, step0, nsteps):
             for k in range(m):
                 _correct_predict(f0, f1, f2, f3, f4, fv, k, h * ff[k] - f2[k], inv_dt)
             dxb = wall_shift(state, pairs, params, (step0 + s + 2) * dt)
-            moved2 = _max_moved2(r0, pairs.ref, n_int, dxb, y_lo, inv_h)
+            moved2 = _max_moved2(r0, pairs.ref, n_int, field, dxb, y_lo, inv_h)
     if nsteps > 0:  # the steps placed only the listed walls
         place_walls(state, xb, vb)
     return pairs, acc, obs, nsteps
@@ -414,6 +435,7 @@ def advance_verlet(state, pairs, params, acc, step0, nsteps):
     xb = vb = 0.0
     frame = affine_frame(state, params)
     y_lo, inv_h, _ = frame
+    field = False
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
         ref = pairs.ref
@@ -426,9 +448,11 @@ def advance_verlet(state, pairs, params, acc, step0, nsteps):
                 pos[i, a] += dt * vel[i, a]
             d2, f2 = _moved2_both(pos, ref, i, dxb, y_lo, inv_h)
             m = max(m, d2)
-            mf = max(mf, f2)
-        expired = list_expired((m, mf), dxb, frame, skin)
+            if field:
+                mf = max(mf, f2)
+        expired, field = check_list((m, mf), field, state, pairs, dxb, frame, skin)
         pairs, obs, rebuilt, xb, vb = _forces_at(state, pairs, params, t, expired)
+        field = field and not rebuilt
         if not obs.max_pair_energy <= BLOWUP_PAIR_ENERGY:  # also true for NaN
             place_walls(state, xb, vb)
             return pairs, acc, obs, s
