@@ -78,7 +78,7 @@ def _place_wall_run(state, walls, listed, m0, m1, xb, vb, clear_force):
     k = m for m in ``m0 .. m1 − 1`` of the count over ``state.top`` then ``state.bottom``, or
     (``listed``) k = ``walls[m]``.  The one rule of every placement; the loop is inside, so that
     the state's arrays are taken once per call (taken per bubble, through a helper inlined in
-    the loop, their reference counts cost ≈ 25–75 ns a bubble)."""
+    the loop, their reference counts dominate the placement: ``benchmarks/README.md``)."""
     pos, vel, force, pos0, top, bottom = (state.pos, state.vel, state.force, state.pos0,
                                           state.top, state.bottom)  # fmt: skip
     ntop = top.shape[0]
@@ -234,8 +234,9 @@ def _max_moved2(pos, ref, n, field, dxb, y_lo, inv_h):
 @njit(cache=True, inline="always")
 def check_list(moved2, field, state, pairs, dxb, frame, skin):
     """`list_expired`, with the displacements from the field computed only once the plain bound
-    has failed for this list: the update passes leave them out (``field`` False: they cost a
-    third of a pass) until then, and the first time they are needed this computes them.
+    has failed for this list: the update passes leave them out (``field`` False; they are a
+    large part of a memory-bound pass) until then, and the first time they are needed this
+    computes them.
 
     Returns whether the list has expired and ``field`` for the next passes (until a rebuild).
     """
