@@ -456,33 +456,7 @@ def _gear_pass(state, pairs, h, inv_dt, first, last, field, dxb, y_lo, inv_h):
 @njit(cache=True)
 def advance_gear5_blocked(state, pairs, params, acc, step0, nsteps):
     """``integrate.advance_gear5`` with the threaded kernels; the same arguments and results."""
-    dt = params.dt
-    skin = params.skin
-    h = 0.5 * dt * dt / params.mass
-    inv_dt = 1.0 / dt
-    obs = _not_evaluated()
-    if nsteps == 0:
-        return pairs, acc, obs, 0
-    xb = vb = 0.0
-    frame = affine_frame(state, params)
-    y_lo, inv_h, _ = frame
-    field = False
-    dxb = wall_shift(state, pairs, params, (step0 + 1) * dt)
-    moved2 = _gear_pass(state, pairs, h, inv_dt, True, False, field, dxb, y_lo, inv_h)
-    for s in range(nsteps):
-        t = (step0 + s + 1) * dt
-        expired, field = check_list(moved2, field, state, pairs, dxb, frame, skin)
-        pairs, obs, rebuilt, xb, vb = _forces_at(state, pairs, params, t, expired)
-        field = field and not rebuilt
-        if not obs.max_pair_energy <= BLOWUP_PAIR_ENERGY:  # also true for NaN
-            _place_walls(state, xb, vb, False)
-            return pairs, acc, obs, s
-        acc = _account(acc, obs, dt, rebuilt)
-        dxb = wall_shift(state, pairs, params, (step0 + s + 2) * dt)
-        moved2 = _gear_pass(state, pairs, h, inv_dt, False, s == nsteps - 1, field, dxb, y_lo,
-                            inv_h)  # fmt: skip
-    _place_walls(state, xb, vb, False)  # the steps placed only the listed walls
-    return pairs, acc, obs, nsteps
+    return _advance_blocked(state, pairs, params, acc, step0, nsteps, True)
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
@@ -529,9 +503,27 @@ def _verlet_pass(state, pairs, hdt, dt, kick_end, kick_start, field, dxb, y_lo, 
 @njit(cache=True)
 def advance_verlet_blocked(state, pairs, params, acc, step0, nsteps):
     """``integrate.advance_verlet`` with the threaded kernels; the same arguments and results."""
+    return _advance_blocked(state, pairs, params, acc, step0, nsteps, False)
+
+
+@njit(cache=True, inline="always")
+def _update_pass(state, pairs, params, gear, first, last, field, dxb, y_lo, inv_h):
+    """The integrator's pass over the interior: `_gear_pass` (``gear``) or `_verlet_pass`; the
+    ``first`` pass of a call only opens a step, the ``last`` only closes one."""
+    dt = params.dt
+    if gear:
+        return _gear_pass(state, pairs, 0.5 * dt * dt / params.mass, 1.0 / dt, first, last,
+                          field, dxb, y_lo, inv_h)  # fmt: skip
+    return _verlet_pass(state, pairs, 0.5 * dt / params.mass, dt, not first, not last, field,
+                        dxb, y_lo, inv_h)  # fmt: skip
+
+
+@njit(cache=True)
+def _advance_blocked(state, pairs, params, acc, step0, nsteps, gear):
+    """The step loop of `advance_gear5_blocked` (``gear``) and `advance_verlet_blocked`: the
+    update pass, the list test, the forces at the walls' new place, the accounting."""
     dt = params.dt
     skin = params.skin
-    hdt = 0.5 * dt / params.mass
     obs = _not_evaluated()
     if nsteps == 0:
         return pairs, acc, obs, 0
@@ -540,7 +532,7 @@ def advance_verlet_blocked(state, pairs, params, acc, step0, nsteps):
     y_lo, inv_h, _ = frame
     field = False
     dxb = wall_shift(state, pairs, params, (step0 + 1) * dt)
-    moved2 = _verlet_pass(state, pairs, hdt, dt, False, True, field, dxb, y_lo, inv_h)
+    moved2 = _update_pass(state, pairs, params, gear, True, False, field, dxb, y_lo, inv_h)
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
         expired, field = check_list(moved2, field, state, pairs, dxb, frame, skin)
@@ -551,8 +543,8 @@ def advance_verlet_blocked(state, pairs, params, acc, step0, nsteps):
             return pairs, acc, obs, s
         acc = _account(acc, obs, dt, rebuilt)
         dxb = wall_shift(state, pairs, params, (step0 + s + 2) * dt)
-        moved2 = _verlet_pass(state, pairs, hdt, dt, True, s < nsteps - 1, field, dxb, y_lo,
-                              inv_h)  # fmt: skip
+        moved2 = _update_pass(state, pairs, params, gear, False, s == nsteps - 1, field, dxb,
+                              y_lo, inv_h)  # fmt: skip
     _place_walls(state, xb, vb, False)  # the steps placed only the listed walls
     return pairs, acc, obs, nsteps
 
