@@ -77,3 +77,111 @@ def test_kernels_cached_reads_numbas_index(tmp_path, monkeypatch):
     (tmp_path / "_kernels_x" / "integrate.advance_gear5-170.py311.nbi").write_bytes(b"")
     assert kernels_cached(1, 40, "gear")
     assert not kernels_cached(1, 40, "verlet") and not kernels_cached(2, 40, "gear")
+
+
+def _njit_functions() -> dict[tuple[str, str], tuple[dict[str, str], set[tuple[str, str]]]]:
+    """Every ``@njit`` function of the kernels: (module, name) → (decorator keywords as source
+    text, the kernels it calls by name, resolved through the relative imports)."""
+    import ast
+
+    found = {}
+    for path in sorted((PACKAGE / "_kernels").glob("*.py")):
+        mod = path.stem
+        tree = ast.parse(path.read_text())
+        imported = {
+            alias.asname or alias.name: (node.module, alias.name)
+            for node in tree.body
+            if isinstance(node, ast.ImportFrom) and node.level == 1
+            for alias in node.names
+        }
+        for node in tree.body:
+            if not isinstance(node, ast.FunctionDef):
+                continue
+            deco = [
+                d
+                for d in node.decorator_list
+                if isinstance(d, ast.Call) and getattr(d.func, "id", "") == "njit"
+            ]
+            if not deco:
+                continue
+            keywords = {k.arg: ast.unparse(k.value) for k in deco[0].keywords}
+            calls = {
+                imported.get(n.func.id, (mod, n.func.id))
+                for n in ast.walk(node)
+                if isinstance(n, ast.Call) and isinstance(n.func, ast.Name)
+            }
+            found[(mod, node.name)] = (keywords, calls)
+    return found
+
+
+def test_every_caller_of_a_parallel_kernel_is_compiled_by_the_parallel_pipeline():
+    """The rule of `_flags.CALLS_PARALLEL` (numba issue #8578), on the kernels' call graph."""
+    kernels = _njit_functions()
+    parallel = {k for k, (kw, _) in kernels.items() if kw.get("parallel") == "True"}
+    assert ("blocked", "_pair_phases") in parallel and len(parallel) >= 10
+
+    def reaches_parallel(key, path=()):
+        return any(
+            c in parallel or (c in kernels and c not in path and reaches_parallel(c, (*path, c)))
+            for c in kernels[key][1]
+        )
+
+    callers = {k for k in kernels if k not in parallel and reaches_parallel(k)}
+    assert ("blocked", "advance_verlet_blocked") in callers
+    unmarked = sorted(
+        k
+        for k in callers
+        if kernels[k][0].get("parallel") != "CALLS_PARALLEL"
+        and kernels[k][0].get("inline") != "'always'"  # inlined: compiled inside its caller
+    )
+    assert not unmarked
+    serial = [("integrate", "advance_gear5"), ("integrate", "advance_verlet"),
+              ("neighbors", "build_pairs"), ("fire", "fire_minimize"),
+              ("forces", "compute_forces"), ("quasistatic", "fire_walls_held")]  # fmt: skip
+    assert not any(reaches_parallel(k) for k in serial)
+
+
+_CALLERS = """
+import numpy as np
+from numba import njit, prange
+from foamshear._kernels._flags import CALLS_PARALLEL
+
+@njit(cache=True, parallel=True)
+def doubled(a):
+    out = np.empty(a.shape[0])
+    for k in prange(a.shape[0]):
+        out[k] = 2.0 * a[k]
+    return out
+
+@njit(cache=True, parallel=CALLS_PARALLEL)
+def middle(a):
+    return doubled(a).sum()
+
+@njit(cache=True, parallel=CALLS_PARALLEL)
+def first(a):
+    return middle(a)
+
+@njit(cache=True, parallel=CALLS_PARALLEL)
+def second(a):
+    return middle(a) + 1.0
+"""
+
+
+def test_a_cached_caller_of_a_parallel_kernel_loads_in_the_next_process(tmp_path):
+    """Process 1 compiles ``first`` (and the parallel ``doubled``); process 2 compiles
+    ``second`` on the cached ``doubled``; process 3 loads ``second`` from the cache.  With plain
+    ``@njit(cache=True)`` callers numba 0.68 crashes in process 3 (segmentation fault)."""
+    import os
+    import subprocess
+    import sys
+
+    (tmp_path / "callers_mod.py").write_text(_CALLERS)
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "PYTHONPATH": os.pathsep.join(
+        [str(tmp_path), str(PACKAGE.parent), os.environ.get("PYTHONPATH", "")])}  # fmt: skip
+    code = "import sys, numpy as np, callers_mod as m; print(getattr(m, sys.argv[1])(np.ones(999)))"
+    for name, value in [("first", 1998.0), ("second", 1999.0), ("second", 1999.0),
+                        ("first", 1998.0)]:  # fmt: skip
+        proc = subprocess.run([sys.executable, "-c", code, name], env=env, capture_output=True,
+                              text=True, timeout=300)  # fmt: skip
+        assert proc.returncode == 0, (name, proc.returncode, proc.stderr[-500:])
+        assert float(proc.stdout) == value

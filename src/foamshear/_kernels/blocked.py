@@ -29,7 +29,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ._flags import FASTMATH
+from ._flags import CALLS_PARALLEL, FASTMATH
 from .fire import ALPHA0, F_ALPHA, F_DEC, F_INC, N_MIN, fire_setup
 from .forces import INTERIOR, pair_forces, pair_stress_sums
 from .integrate import (
@@ -76,7 +76,7 @@ __all__ = [
 CHUNK = 512
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=CALLS_PARALLEL)
 def build_pairs_blocked(state, params, skip_wall_pairs):
     """The pair list of ``neighbors.build_pairs``, grouped by block (module docstring).
 
@@ -269,7 +269,7 @@ def _wall_force_sums(state, walls):
     return ftx, fty, fbx, fby
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=CALLS_PARALLEL)
 def _observables(state, pairs, params, v_wall, energy, ncont, diss, umax):
     """Wall forces and power of the evaluation just made: its `Observables`."""
     if params.law == RESERVOIR:
@@ -281,7 +281,7 @@ def _observables(state, pairs, params, v_wall, energy, ncont, diss, umax):
     )  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=CALLS_PARALLEL)
 def compute_forces_blocked(state, pairs, params, v_wall):
     """``forces.compute_forces`` with the threaded pair loop (``pairs`` from
     `build_pairs_blocked`)."""
@@ -346,7 +346,7 @@ def pair_stress_blocked(state, pairs, params, out):
     kin[1, 0] = kin[0, 1]
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=CALLS_PARALLEL)
 def observe_blocked(state, pairs, params, v_wall, stress):
     """``forces.observe`` with the threaded kernels."""
     obs = compute_forces_blocked(state, pairs, params, v_wall)
@@ -354,7 +354,7 @@ def observe_blocked(state, pairs, params, v_wall, stress):
     return obs
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=CALLS_PARALLEL)
 def sample_blocked(state, pairs, params, v_wall, stress, bins, out):
     """``sampling.sample`` with the threaded kernels (the per-bin statistics stay serial)."""
     obs = compute_forces_blocked(state, pairs, params, v_wall)
@@ -453,7 +453,7 @@ def _gear_pass(state, pairs, h, inv_dt, first, last, field, dxb, y_lo, inv_h):
     return _max_parts(part)
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=CALLS_PARALLEL)
 def advance_gear5_blocked(state, pairs, params, acc, step0, nsteps):
     """``integrate.advance_gear5`` with the threaded kernels; the same arguments and results."""
     return _advance_blocked(state, pairs, params, acc, step0, nsteps, True)
@@ -500,7 +500,7 @@ def _verlet_pass(state, pairs, hdt, dt, kick_end, kick_start, field, dxb, y_lo, 
     return _max_parts(part)
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=CALLS_PARALLEL)
 def advance_verlet_blocked(state, pairs, params, acc, step0, nsteps):
     """``integrate.advance_verlet`` with the threaded kernels; the same arguments and results."""
     return _advance_blocked(state, pairs, params, acc, step0, nsteps, False)
@@ -518,7 +518,7 @@ def _update_pass(state, pairs, params, gear, first, last, field, dxb, y_lo, inv_
                         dxb, y_lo, inv_h)  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=CALLS_PARALLEL)
 def _advance_blocked(state, pairs, params, acc, step0, nsteps, gear):
     """The step loop of `advance_gear5_blocked` (``gear``) and `advance_verlet_blocked`: the
     update pass, the list test, the forces at the walls' new place, the accounting."""
@@ -582,7 +582,7 @@ def _fire_norms(force, vel):
     return fm, pw, vv, ffs
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=CALLS_PARALLEL)
 def fire_minimize_blocked(pos, diam, fire):
     """``fire.fire_minimize`` with the threaded kernels; the same arguments and result."""
     state, params, _ = fire_setup(pos, diam, fire)

@@ -10,7 +10,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ._flags import FASTMATH
+from ._flags import CALLS_PARALLEL, FASTMATH
 from .structs import PairList
 
 INTERIOR = 1
@@ -63,10 +63,10 @@ def build_pairs(state, params, skip_wall_pairs):
         `CONTACTS_FIRST_ABOVE` bubbles each run of `CONTACTS_FIRST_SEGMENT` pairs is then
         reordered, the overlapping pairs first (`_contacts_first`).
     """
-    return _build(state, params, skip_wall_pairs, False, True)
+    return _build(state, params, skip_wall_pairs)
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=CALLS_PARALLEL)
 def build_pairs_threaded(state, params, skip_wall_pairs, contacts_first=True):
     """`build_pairs` with the cell scan, the pair table and the order in parallel (numba's
     threads): the same list, bit for bit.
@@ -74,16 +74,25 @@ def build_pairs_threaded(state, params, skip_wall_pairs, contacts_first=True):
     ``contacts_first=False`` leaves the list sorted by i, for a caller that regroups the pairs
     and orders its own runs (``blocked.build_pairs_blocked``, with `contacts_first_in`).
     """
-    return _build(state, params, skip_wall_pairs, True, contacts_first)
+    pos = state.pos
+    diam = state.diam
+    n = pos.shape[0]
+    wx, wy, small, ncx, ncy, head, nxt, cell_x, cell_y = _cell_list(state, params)
+    pi, pj = _scan_chunks(wx, wy, diam, state.roles, params.lx, params.hy, params.skin,
+                          skip_wall_pairs, small, ncx, ncy, head, nxt, cell_x, cell_y)  # fmt: skip
+    shift, sigma, inv_sigma = _pair_table_threaded(pos, diam, pi, pj, params.lx, params.hy)
+    if contacts_first and n > CONTACTS_FIRST_ABOVE:
+        _contacts_first_threaded(pos, pi, pj, shift, sigma, inv_sigma, CONTACTS_FIRST_SEGMENT)
+    return _pair_list(state, pi, pj, shift, sigma, inv_sigma)
 
 
 @njit(cache=True)
-def _build(state, params, skip_wall_pairs, threaded, contacts_first=True):
-    """`build_pairs`; ``threaded``: `build_pairs_threaded`; ``contacts_first``: order the runs
-    above `CONTACTS_FIRST_ABOVE` bubbles."""
+def _cell_list(state, params):
+    """The cells of `build_pairs`: wrapped coordinates ``wx``, ``wy``; ``small`` (too few cells
+    for a 3 × 3 stencil: one cell, all pairs); the grid ``ncx`` × ``ncy`` of cells at least
+    max(σ_i) + skin wide; the linked lists ``head``, ``nxt`` and every bubble's cell."""
     pos = state.pos
     diam = state.diam
-    roles = state.roles
     lx = params.lx
     hy = params.hy
     skin = params.skin
@@ -126,33 +135,42 @@ def _build(state, params, skip_wall_pairs, threaded, contacts_first=True):
         c = cell_x[i] * ncy + cell_y[i]
         nxt[i] = head[c]
         head[c] = i
-    if threaded:
-        pi, pj = _scan_chunks(wx, wy, diam, roles, lx, hy, skin, skip_wall_pairs, small, ncx, ncy,
-                              head, nxt, cell_x, cell_y)  # fmt: skip
-        shift, sigma, inv_sigma = _pair_table_threaded(pos, diam, pi, pj, lx, hy)
-        if contacts_first and n > CONTACTS_FIRST_ABOVE:
-            _contacts_first_threaded(pos, pi, pj, shift, sigma, inv_sigma, CONTACTS_FIRST_SEGMENT)
-    else:
-        # one pass into generous buffers (dense 2D packings list ≈ 2–3 pairs per bubble); a
-        # second, exactly sized pass only if they overflow
-        cap = 8 * n + 64
-        pi = np.empty(cap, np.uint32)
-        pj = np.empty(cap, np.uint32)
-        count = _scan(wx, wy, diam, roles, lx, hy, skin, skip_wall_pairs, small, ncx, ncy, head,
-                      nxt, cell_x, cell_y, pi, pj, 0, n)  # fmt: skip
-        if count > cap:
-            pi = np.empty(count, np.uint32)
-            pj = np.empty(count, np.uint32)
-            _scan(wx, wy, diam, roles, lx, hy, skin, skip_wall_pairs, small, ncx, ncy, head, nxt,
-                  cell_x, cell_y, pi, pj, 0, n)  # fmt: skip
-        pi = pi[:count].copy()
-        pj = pj[:count].copy()
-        shift, sigma, inv_sigma = _pair_table(pos, diam, pi, pj, lx, hy)
-        if contacts_first and n > CONTACTS_FIRST_ABOVE:
-            _contacts_first(pos, pi, pj, shift, sigma, inv_sigma, CONTACTS_FIRST_SEGMENT)
+    return wx, wy, small, ncx, ncy, head, nxt, cell_x, cell_y
+
+
+@njit(cache=True)
+def _build(state, params, skip_wall_pairs):
+    """`build_pairs`, serial."""
+    pos = state.pos
+    diam = state.diam
+    n = pos.shape[0]
+    wx, wy, small, ncx, ncy, head, nxt, cell_x, cell_y = _cell_list(state, params)
+    # one pass into generous buffers (dense 2D packings list ≈ 2–3 pairs per bubble); a
+    # second, exactly sized pass only if they overflow
+    cap = 8 * n + 64
+    pi = np.empty(cap, np.uint32)
+    pj = np.empty(cap, np.uint32)
+    count = _scan(wx, wy, diam, state.roles, params.lx, params.hy, params.skin, skip_wall_pairs,
+                  small, ncx, ncy, head, nxt, cell_x, cell_y, pi, pj, 0, n)  # fmt: skip
+    if count > cap:
+        pi = np.empty(count, np.uint32)
+        pj = np.empty(count, np.uint32)
+        _scan(wx, wy, diam, state.roles, params.lx, params.hy, params.skin, skip_wall_pairs,
+              small, ncx, ncy, head, nxt, cell_x, cell_y, pi, pj, 0, n)  # fmt: skip
+    pi = pi[:count].copy()
+    pj = pj[:count].copy()
+    shift, sigma, inv_sigma = _pair_table(pos, diam, pi, pj, params.lx, params.hy)
+    if n > CONTACTS_FIRST_ABOVE:
+        _contacts_first(pos, pi, pj, shift, sigma, inv_sigma, CONTACTS_FIRST_SEGMENT)
+    return _pair_list(state, pi, pj, shift, sigma, inv_sigma)
+
+
+@njit(cache=True)
+def _pair_list(state, pi, pj, shift, sigma, inv_sigma):
+    """The `PairList` of the pairs, ``ref`` a copy of the positions, no blocks."""
     none = np.zeros(0, np.int64)
     walls = listed_walls(state, pi, pj)
-    return PairList(pi, pj, shift, sigma, inv_sigma, pos.copy(), none, none, walls)
+    return PairList(pi, pj, shift, sigma, inv_sigma, state.pos.copy(), none, none, walls)
 
 
 @njit(cache=True)
