@@ -13,6 +13,7 @@ from foamshear.paper.yielding import (
     time_domain_omegas,
     time_domain_path,
     time_domain_plan,
+    time_domain_seeds,
 )
 
 #: Two frequencies [1/τ] of the N_t = 320 packing (L_y ≈ 24σ) about its ω_d (≈ 0.06): short runs.
@@ -91,3 +92,15 @@ def test_small_amplitude_time_domain_is_the_linear_response_and_reruns_from_cach
         study_folder, "paper", 1, omegas=OMEGAS, amplitude=SMALL_A, log=lambda _: None
     )
     assert all(rebuilt[k] == row[k] for k in same)
+
+
+def test_the_seeds_on_disk_are_those_of_every_row_file(tmp_path):
+    """Two processes with different ``--seeds`` write rows side by side; the table takes both."""
+    assert time_domain_seeds(tmp_path) == []
+    for geometry, seed, b, phi in [("paper", 2, 2.0, 0.86), ("raft", 0, 0.5, 0.87),
+                                   ("paper", 11, 1.0, 0.88)]:  # fmt: skip
+        path = time_domain_path(tmp_path, geometry, seed, b, phi, 0.8)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text("{}")
+    (tmp_path / "geometry" / "paper_s7_b2.json").write_text("{}")  # a linear row, not a td one
+    assert time_domain_seeds(tmp_path) == [0, 2, 11]

@@ -48,6 +48,7 @@ __all__ = [
     "ROLE_NAMES",
     "TOP",
     "Packing",
+    "cell_size",
     "make_packing",
     "open_gsd_for_writing",
 ]
@@ -266,8 +267,25 @@ class Packing:
         return cls(pos, diam, roles, (lx, ly), attrs)
 
 
-def _cell_size(n_total: int, phi: float, size_ratio: float, aspect: float) -> tuple[float, float]:
-    """L_x and L_y such that the disks fill the cell L_x × 1.25 L_y at packing fraction φ."""
+def cell_size(n_total: int, phi: float, size_ratio: float, aspect: float) -> tuple[float, float]:
+    """The cell of `make_packing`: the disks fill L_x × 1.25 L_y at packing fraction φ.
+
+    Parameters
+    ----------
+    n_total : int
+        Bubbles, ``n_total − n_total // 2`` small (σ = 1) and ``n_total // 2`` large.
+    phi : float
+        Packing fraction of the cell L_x × 1.25 L_y.
+    size_ratio : float
+        Diameter of the large bubbles [σ].
+    aspect : float
+        L_x / L_y.
+
+    Returns
+    -------
+    tuple of float
+        L_x, L_y [σ]; L_y is the gap of the sheared packing.
+    """
     n_small = n_total - n_total // 2
     n_large = n_total // 2
     disk_area = np.pi / 4 * (n_small + n_large * size_ratio**2)
@@ -317,7 +335,7 @@ def make_packing(
     n_total, phi, size_ratio, aspect, seed = p.n_total, p.phi, p.size_ratio, p.aspect, p.seed
     if not (math.isfinite(ftol) and ftol > 0.0):
         raise ParameterError("ftol", f"must be > 0 (got {ftol!r})", "a finite number, 0 < ftol")
-    lx, ly = _cell_size(int(n_total), phi, size_ratio, aspect)
+    lx, ly = cell_size(int(n_total), phi, size_ratio, aspect)
     hy = 1.25 * ly
     if min(lx, hy) < 3 * size_ratio:
         raise ParameterError(

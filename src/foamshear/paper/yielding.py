@@ -103,6 +103,7 @@ __all__ = [
     "time_domain_omegas",
     "time_domain_path",
     "time_domain_plan",
+    "time_domain_seeds",
     "write_calibration",
     "write_calibration_figure",
     "write_calibration_time_domain",
@@ -1811,7 +1812,7 @@ def time_domain_plan() -> tuple[tuple[float, ...], dict[str, Any], float, Any]:
     analysis : AnalysisConfig
         The study's fixed rules (fit range, m, ``td_min_points``, τ and the τ's).
     """
-    from foamshear.model.packing import _cell_size
+    from foamshear.model.packing import cell_size
     from foamshear.model.params import OscillatoryParams, default
     from foamshear.paper.study.spec import load_study
 
@@ -1825,7 +1826,7 @@ def time_domain_plan() -> tuple[tuple[float, ...], dict[str, Any], float, Any]:
     if not runs or any(r != runs[0] for r in runs):
         raise ValueError(f"{TD_STUDY}: no single set of time-domain runs at A = {amp:g}")
     pk = pts[0].packing
-    ly = _cell_size(pk.n_total, pk.phi, pk.size_ratio, pk.aspect)[1]
+    ly = cell_size(pk.n_total, pk.phi, pk.size_ratio, pk.aspect)[1]
     omegas = tuple(sorted({float(p.value("omega")) for p in pts}))
     return omegas, runs[0], ly, spec.analysis
 
@@ -1946,7 +1947,7 @@ def geometry_row_time_domain(
     """
     from foamshear.linear.response import linear_response
     from foamshear.model.params import OscillatoryParams, default
-    from foamshear.paper.study.analysis import _profile_shape
+    from foamshear.paper.study.analysis import profile_shape
     from foamshear.paper.study.phase import phase_metrics
 
     amp = float(default(OscillatoryParams, "amplitude") if amplitude is None else amplitude)
@@ -1977,12 +1978,12 @@ def geometry_row_time_domain(
     res = [time_domain_omega(where, p, float(x), amp, damping, log) for x in w]
     delta = np.array([r["Delta"] for r in res], dtype=float)
     pm = phase_metrics(w, delta, cfg.fit_range, cfg.m, cfg.td_min_points)
-    shape = _profile_shape(w, res[0]["y_over_Ly"], [r["profile"] for r in res], cfg.tau,
+    shape = profile_shape(w, res[0]["y_over_Ly"], [r["profile"] for r in res], cfg.tau,
                            cfg.taus)  # fmt: skip
     lr = linear_response(p, w, damping=damping, damping_law=run_kw["damping_law"],
                          bin_height=run_kw["bin_height"], particles=False)  # fmt: skip
     lr_pm = phase_metrics(w, lr.Delta, cfg.fit_range, cfg.m, cfg.td_min_points)
-    lr_shape = _profile_shape(w, (lr.y / lr.Ly).tolist(), list(lr.profile), cfg.tau, cfg.taus)
+    lr_shape = profile_shape(w, (lr.y / lr.Ly).tolist(), list(lr.profile), cfg.tau, cfg.taus)
     tau_d = {"005": "omega_d_tau0.05", "01": "omega_d_tau0.1"}
     row = {
         **head, **_packing_numbers(p, damping),
@@ -2030,17 +2031,27 @@ def calibration_scan_time_domain(
     return rows
 
 
+def time_domain_seeds(out: Path) -> list[int]:
+    """The seeds that have a time-domain row on disk (`time_domain_path`), ascending."""
+    found = {int(m.group(1)) for f in (Path(out) / "geometry").glob("*_td.json")
+             if (m := re.search(r"_s(\d+)_", f.name))}  # fmt: skip
+    return sorted(found)
+
+
 def write_calibration_time_domain(
-    out: Path, seeds: Sequence[int] = (0, 1, 2), amplitude: float | None = None
+    out: Path, seeds: Sequence[int] | None = None, amplitude: float | None = None
 ) -> dict[str, Any]:
     """`calibration_table` of the time-domain rows on disk (`time_domain_path`, no new run) with
     the crossovers of `write_calibration` (`reference_crossovers` and every point's own,
     `own_crossovers` of the `point_crossover` rows it saved in ``OUT/tables/calibration.json``;
     read from the flow curves where that file is missing), as ``OUT/tables/calibration_td.json``
-    and ``calibration_td_points.csv``.  A point's ratios use the seeds it has rows for."""
+    and ``calibration_td_points.csv``.  A point's ratios use the seeds it has rows for;
+    ``seeds=None``: every seed on disk (`time_domain_seeds`), so that runs of different seeds,
+    made by several processes, end in one table."""
     from foamshear.model.params import OscillatoryParams, default
 
     amp = float(default(OscillatoryParams, "amplitude") if amplitude is None else amplitude)
+    seeds = time_domain_seeds(out) if seeds is None else seeds
     rows = _rows_on_disk([time_domain_path(out, g, s, b, phi, amp) for s in seeds
                           for g in GEOMETRIES for phi, b in calibration_series()])  # fmt: skip
     saved = Path(out) / "tables" / "calibration.json"
@@ -2105,7 +2116,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         points = None if args.points is None else [
             (float(a), float(b)) for a, b in (p.split(",") for p in args.points)]  # fmt: skip
         calibration_scan_time_domain(args.out, args.seeds, points, args.geometries)
-        cal = write_calibration_time_domain(args.out, args.seeds)
+        cal = write_calibration_time_domain(args.out)  # every seed on disk
         for where, c in cal["calibration"].items():
             print(where, c.get("best"), c.get("n_agree"))
         return

@@ -45,6 +45,7 @@ __all__ = [
     "flow_tables",
     "gap_scales",
     "linear_tables",
+    "profile_shape",
     "summary_table",
     "timedomain_tables",
 ]
@@ -121,7 +122,7 @@ def _tau_name(t: float) -> str:
     return f"omega_d_tau{t:g}"
 
 
-def _profile_shape(
+def profile_shape(
     omega: np.ndarray,
     y_over: Sequence[Any],
     profiles: Sequence[Any],
@@ -132,7 +133,26 @@ def _profile_shape(
     deviations of the lowest-ω profile from the linear one (``static_below`` = max(y/L_y − f),
     ``static_abs`` = max|f − y/L_y|: a quasi-static profile already below the line by more than
     τ makes ω_d "exceeded at the lowest omega"), and ``omega_d_qs``: the lowest ω at which f
-    falls below the lowest-ω profile f₀ (not y/L_y) by more than τ.  NaN profiles are left out."""
+    falls below the lowest-ω profile f₀ (not y/L_y) by more than τ.  NaN profiles are left out.
+
+    Parameters
+    ----------
+    omega : ndarray
+        The frequencies of the profiles [1/τ].
+    y_over : sequence of float
+        Bin heights y/L_y.
+    profiles : sequence of sequence of float
+        The amplitude profile f(y/L_y) of the interior at each ω (1 at the moving wall).
+    tau : float
+        The tolerance of ω_d.
+    taus : sequence of float
+        Further tolerances, each reported as ``omega_d_tau<t>``.
+
+    Returns
+    -------
+    dict
+        The entries above; ω in [1/τ].
+    """
     out: dict[str, Any] = {
         "omega_d": _NAN,
         "omega_d_status": "too few profiles",
@@ -235,7 +255,7 @@ def linear_tables(
         omega = _floats(a["omega"])
         Delta = _floats(a["Delta"])
         pm = phase_metrics(omega, Delta, cfg.fit_range, cfg.m, cfg.min_points, cfg.fit_ranges)
-        shape = _profile_shape(omega, a["y_over_Ly"], a["profile"], cfg.tau, cfg.taus)
+        shape = profile_shape(omega, a["y_over_Ly"], a["profile"], cfg.tau, cfg.taus)
         scales = gap_scales(
             omega, _floats(a["G_storage"]), _floats(a["G_loss"]), a["n_interior"], a["Lx"], a["Ly"]
         )
@@ -504,7 +524,7 @@ def timedomain_tables(
             )
             crow["sign_changes"] = ";".join(f"{v:.4g}" for v in sc["sign_changes"])
             crow.update(
-                _profile_shape(
+                profile_shape(
                     w, done["y_over_Ly"].iloc[0], done["profile"].to_list(), cfg.tau, cfg.taus
                 )
             )
