@@ -55,6 +55,11 @@ def _assert_clean_end(res, status: int) -> int:
     return int(m[1])
 
 
+def _checkpoint_wall(ckpt: Path) -> float:
+    with np.load(ckpt) as f:
+        return float(f["wall_time_s"])
+
+
 def _same_numbers(a: xr.Dataset, b: xr.Dataset) -> None:
     assert set(a.data_vars) == set(b.data_vars)
     for name in a.data_vars:
@@ -73,6 +78,8 @@ def test_ctrl_c_then_sigterm_then_the_same_command_completes_as_if_uninterrupted
     first = _assert_clean_end(interrupt(proc, signal.SIGINT), 130)
     assert 1 <= first < N_CYCLES
     assert _cycle(ckpt) == first  # the checkpoint the message names is the one on disk
+    wall_first = _checkpoint_wall(ckpt)
+    assert wall_first > 0
     assert not (tmp_path / "run1" / "run.nc").exists()
     log = tmp_path / "run1" / "log.tsv"
     assert read_log(log)["step"], "the log table is written as the run goes"
@@ -83,6 +90,8 @@ def test_ctrl_c_then_sigterm_then_the_same_command_completes_as_if_uninterrupted
     second = _assert_clean_end(res, 128 + signal.SIGTERM)
     assert f"resuming from the checkpoint at cycle {first} of {N_CYCLES}" in res.output
     assert second > first
+    wall_second = _checkpoint_wall(ckpt)  # the first leg's time, and the second's to cycle `second`
+    assert wall_second > wall_first
 
     res = foamshear(*args, cwd=tmp_path)
     assert res.returncode == 0, res
@@ -93,6 +102,8 @@ def test_ctrl_c_then_sigterm_then_the_same_command_completes_as_if_uninterrupted
     # the speed counts the steps run by this call only, not those of the checkpoint
     ran = int(re.search(r"ran ([\d,]+) steps", res.output)[1].replace(",", ""))  # type: ignore[index]
     assert ran == resumed.attrs["steps"] - second * resumed.attrs["steps_per_period"]
+    # the run's wall time is that of every leg, not of the last one only
+    assert resumed.attrs["wall_time_s"] > wall_second
 
     whole = simulate_oscillatory(
         Packing.load(packing_160), log=tmp_path / "whole.tsv", **LONG

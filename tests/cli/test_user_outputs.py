@@ -184,4 +184,5 @@ def test_threads_flag_runs_the_threaded_kernels_and_says_so(tmp_path: Path, pack
         with xr.open_dataset(tmp_path / f"t{threads}" / "run.nc", engine="h5netcdf") as ds:
             runs[threads] = ds.load()
     assert runs["1"].attrs["kernels"] == "serial" and runs["2"].attrs["kernels"] == "threaded"
+    assert runs["1"].attrs["kernel_threads"] == 1 and runs["2"].attrs["kernel_threads"] == 2
     np.testing.assert_allclose(runs["2"].ux.values, runs["1"].ux.values, rtol=0, atol=1e-10)

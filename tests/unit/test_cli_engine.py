@@ -111,3 +111,15 @@ def test_a_run_that_blows_up_is_one_line_and_status_1() -> None:
     assert res.exit_code == 1 and res.output.strip() == "error: run: the run blew up at t=1"
     res = runner.invoke(app, ["other"])  # anything else is not dressed up as a failed run
     assert isinstance(res.exception, RuntimeError) and "error: run" not in res.output
+
+
+def test_a_phase_whose_error_exceeds_a_quarter_period_is_marked_not_determined() -> None:
+    from pathlib import Path
+
+    from foamshear.cli.engine import _oscillatory_line
+
+    row = {"total_phase": 8.34, "delta_bottom": 9.4, "t1_events": 0}
+    sharp = _oscillatory_line(Path("r"), {**row, "total_phase_err": 0.02})
+    vague = _oscillatory_line(Path("r"), {**row, "total_phase_err": 206.5})
+    assert "not determined" not in sharp and "Δ = 8.34000 ± 0.02000 rad" in sharp
+    assert "not determined: its error exceeds π/2" in vague and vague.endswith("T1 events 0")

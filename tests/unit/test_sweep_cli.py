@@ -28,6 +28,11 @@ def test_sweep_run_and_status(tmp_path) -> None:
     spec = tmp_path / "tiny.toml"
     spec.write_text(SPEC)
     store = tmp_path / "store"
+    res = runner.invoke(app, ["sweep", "status", "--store", str(store), str(spec)])
+    assert res.exit_code == 0 and "3 points: 0 complete, 0 failed, 0 corrupt, 3 missing" in (
+        res.output
+    )  # before the first run: nothing done yet, and no store made by asking
+    assert not store.exists()
     res = runner.invoke(
         app, ["sweep", "run", str(spec), "--store", str(store), "--executor", "local"]
     )
@@ -108,3 +113,24 @@ def test_sweep_run_keeps_another_sweeps_table(tmp_path) -> None:
     assert res.exit_code == 0
     with xr.open_dataset(table, engine="h5netcdf") as ds:
         assert ds.attrs["sweep"] == "b"
+
+
+def test_the_interrupt_line_and_the_resume_name_the_started_runs_checkpoints(tmp_path) -> None:
+    """A sweep stopped in its first run has nothing complete but a checkpoint: both say so."""
+    from foamshear.cli._common import session
+    from foamshear.cli.sweep import interrupted_sweep
+    from foamshear.workflow.store import Store
+    from foamshear.workflow.sweep import expand, load_spec
+
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(SPEC)
+    points = expand(load_spec(spec))
+    store = Store(tmp_path / "store")
+    (store.root / "checkpoints").mkdir(exist_ok=True)
+    (store.root / "checkpoints" / f"{points[0].key}.npz").write_bytes(b"")
+    s = session()
+    interrupted_sweep(s, store.root, points)
+    assert s.where() == (
+        f"interrupted at run 0 of {len(points)}; the complete runs are kept in {store.root}, and "
+        "1 started run in its checkpoint; run the same command again to resume"
+    )

@@ -572,7 +572,8 @@ def claim_folder(
         if old_command == command and isinstance(old, dict):
             raise BadInput(
                 parameter,
-                f"{str(path)!r} holds a '{command}' output of other parameters "
+                f"{str(path)!r} holds {'an' if command[:1] in 'aeiou' else 'a'} '{command}' "
+                "output of other parameters "
                 f"({_differences(old, params)})",
                 allowed,
             )

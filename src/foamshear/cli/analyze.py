@@ -314,7 +314,10 @@ def analyze(
                 "RUN_DIRS", f"run {label}: {exc}", "oscillatory or steady runs"
             ) from None
         row: dict[str, Any] = {"run": label, "protocol": "oscillatory", **tp.to_dict()}
-        row["max_delta_cycle_spread"] = json_value(float(np.nanmax(lp.delta_cycle_spread)))
+        spread = np.asarray(lp.delta_cycle_spread, dtype=float)
+        # one measured cycle has no spread between cycles: null, not numpy's all-NaN warning
+        finite = spread[np.isfinite(spread)]
+        row["max_delta_cycle_spread"] = json_value(float(finite.max()) if finite.size else None)
         mo: Moduli | None = None
         try:
             mo = Moduli().compute(ds)

@@ -194,12 +194,21 @@ def _packing(
     return None, {"packing": cfg.model_dump()}, cfg
 
 
-def _compile_note(s: Session, pk: Any, integrator: str, threads: int | None) -> None:
-    """Say so when the run's first step will compile the kernels (a cold numba cache)."""
+def _compile_note(s: Session, pk: Any, integrator: str, threads: int | None) -> bool:
+    """Say so when the run's first step will compile the kernels (a cold numba cache); True
+    then."""
     from foamshear.engine.engine import kernels_cached
 
-    if not kernels_cached(threads, pk.n_total, integrator):
-        s.note("compiling the kernels on first use of this build (1–3 min; later runs load them)")
+    if kernels_cached(threads, pk.n_total, integrator):
+        return False
+    s.note("compiling the kernels on first use of this build (1–3 min; later runs load them)")
+    return True
+
+
+def _rate(steps: int, wall: float, compiled: bool) -> str:
+    """``"N steps in T s (R steps/s)"`` of a run's result line, saying when T holds a compile."""
+    note = ", the compile included" if compiled else ""
+    return f"{steps:,} steps in {wall:.1f} s ({steps / max(wall, 1e-9):,.0f} steps/s{note})"
 
 
 def _nothing_to_do(s: Session, output: Path, result: str) -> None:
@@ -535,10 +544,14 @@ def _checkpoint_count(path: Path, name: str) -> int:
 
 
 def _oscillatory_line(output: Path, s: dict[str, Any]) -> str:
+    err = s["total_phase_err"]
+    # an error beyond a quarter period: the cycles do not agree on the bottom's phase
+    vague = err is not None and err > math.pi / 2
     return (
         f"{output / 'run.nc'}: total phase shift Δ = {s['total_phase']:.5f} ± "
-        f"{s['total_phase_err']:.5f} rad (δ(bottom) = {s['delta_bottom']:.5f}), "
-        f"T1 events {s['t1_events']}"
+        f"{err:.5f} rad (δ(bottom) = {s['delta_bottom']:.5f})"
+        + (" — not determined: its error exceeds π/2" if vague else "")
+        + f", T1 events {s['t1_events']}"
     )
 
 
@@ -572,10 +585,8 @@ def _oscillatory(
             _check_run(pk, cfg, "oscillatory")
         claim.write_record()
         s.start()
-        _compile_note(s, pk, cfg.integrator, threads)
+        compiled = _compile_note(s, pk, cfg.integrator, threads)
         start = _checkpoint_count(ckpt, "cycle")
-        if start:
-            s.note(f"resuming from the checkpoint at cycle {start} of {n_cycles}")
 
         def where() -> str:
             k = _checkpoint_count(ckpt, "cycle")
@@ -595,7 +606,10 @@ def _oscillatory(
             f"A={cfg.amplitude:g} [σ], b*={cfg.damping:g} ({cfg.damping_law}), "
             f"{cfg.transient_cycles} + {cfg.cycles} cycles -> {output}"
         )
+        if start:
+            s.note(f"resuming from the checkpoint at cycle {start} of {n_cycles}")
         traj = output / "trajectory.gsd" if trajectory else None
+        leg_start = time.perf_counter()  # this command's leg (the run's wall time has every leg)
         try:
             with s.step_progress(f"omega={cfg.omega:g}") as update, deferred():
                 run = simulate_oscillatory(
@@ -614,10 +628,9 @@ def _oscillatory(
         ckpt.unlink(missing_ok=True)
         a = run.dataset.attrs
         ran = int(a["steps"]) - start * int(a["steps_per_period"])
-        wall = float(a["wall_time_s"])
         s.result(
-            f"wrote {_oscillatory_line(output, summary)}; ran {ran:,} steps in {wall:.1f} s "
-            f"({ran / max(wall, 1e-9):,.0f} steps/s)"
+            f"wrote {_oscillatory_line(output, summary)}; ran "
+            f"{_rate(ran, time.perf_counter() - leg_start, compiled)}"
             + (f"; trajectory {traj}" if traj is not None else "")
         )
 
@@ -765,7 +778,7 @@ def run_steady(
             _check_run(pk, cfg, "steady")
         claim.write_record()
         s.start()
-        _compile_note(s, pk, cfg.integrator, threads)
+        compiled = _compile_note(s, pk, cfg.integrator, threads)
         done = [0, 0]
 
         def where() -> str:
@@ -791,10 +804,9 @@ def run_steady(
         run.save(output)
         _write_summary(output, run)
     a = run.dataset.attrs
-    wall = float(a["wall_time_s"])
     s.result(
-        f"wrote {_steady_line(output, run)}; ran {int(a['steps']):,} steps in {wall:.1f} s "
-        f"({int(a['steps']) / max(wall, 1e-9):,.0f} steps/s)"
+        f"wrote {_steady_line(output, run)}; ran "
+        f"{_rate(int(a['steps']), float(a['wall_time_s']), compiled)}"
     )
 
 

@@ -113,6 +113,12 @@ def _complete(store: Store, points: list[StatePoint]) -> int:
     return sum(store.status(p.key) == "complete" for p in points)
 
 
+def _checkpointed(store_root: Path, points: list[StatePoint]) -> int:
+    """The points with a checkpoint in the store (``STORE/checkpoints/<key>.npz``): started, not
+    finished; a run resumes from it."""
+    return sum((store_root / "checkpoints" / f"{p.key}.npz").is_file() for p in points)
+
+
 def interrupted_sweep(s: Session, store_root: Path, points: list[StatePoint]) -> None:
     """Make the interrupt message of a sweep say how many runs are kept, and where."""
 
@@ -123,9 +129,13 @@ def interrupted_sweep(s: Session, store_root: Path, points: list[StatePoint]) ->
             k = _complete(Store(store_root, create=False), points)
         except Exception:
             k = 0
+        held = _checkpointed(store_root, points)
+        runs = "run" if held == 1 else "runs"
+        kept = f", and {held} started {runs} in {'its' if held == 1 else 'their'} checkpoint"
+        kept = kept if held else ""
         return (
             f"interrupted at run {k} of {len(points)}; the complete runs are kept in "
-            f"{store_root}; run the same command again to resume"
+            f"{store_root}{kept}; run the same command again to resume"
         )
 
     s.where = where
@@ -198,10 +208,13 @@ def run(
         if executor == "local"
         else f"on a LocalCluster of {workers or n_cores} workers"
     )
-    if 0 < complete < len(points):
-        s.note(f"resuming: {complete} of {len(points)} runs are complete in {store}")
+    held = _checkpointed(st.root, points)
+    if 0 < complete < len(points) or held:
+        s.note(f"resuming: {complete} of {len(points)} runs are complete in {store}"
+               + (f", {held} resume from their checkpoint" if held else ""))  # fmt: skip
     s.note(
-        f"sweep {sweep.name!r}: {len(points)} points ({kinds}), {complete} complete in "
+        f"sweep {sweep.name!r}: {len(points)} point{'' if len(points) == 1 else 's'} ({kinds}), "
+        f"{complete} complete in "
         f"{store}; running "
         f"{len(points) - complete} {where}"
     )
@@ -271,15 +284,25 @@ def status(
 ) -> None:
     """Complete, failed, corrupt (and, with SPEC, missing) records; the errors of failed ones."""
     from foamshear.workflow.store import Store, StoreError
-    from foamshear.workflow.sweep import SweepError, load_spec, sweep_status
+    from foamshear.workflow.sweep import SweepError, expand, load_spec, sweep_status
 
     s = session()
+    try:
+        sweep = load_spec(spec) if spec is not None else None
+    except (SweepError, ValueError) as exc:
+        raise BadInput("SPEC", str(exc), "a sweep specification (TOML)") from None
+    if sweep is not None and not store.exists():  # not run yet: every point is missing
+        n = sum(p.kind.folder == "records" for p in expand(sweep))
+        s.start()
+        s.result(f"{n} points: 0 complete, 0 failed, 0 corrupt, {n} missing (no store "
+                 f"{str(store)!r} yet: `sweep run` makes it)")  # fmt: skip
+        return
     try:
         st = Store(store, create=False)
     except StoreError as exc:
         raise BadInput("--store", str(exc), "a foamshear store") from None
     try:
-        info: dict[str, Any] = sweep_status(st, load_spec(spec) if spec is not None else None)
+        info: dict[str, Any] = sweep_status(st, sweep)
     except (SweepError, ValueError) as exc:
         raise BadInput("SPEC", str(exc), "a sweep specification (TOML)") from None
     s.start()

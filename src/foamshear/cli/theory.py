@@ -53,7 +53,7 @@ def _parse_omegas(values: list[str]) -> list[float]:
         for part in str(v).split(","):
             part = part.strip()
             if not part:
-                continue
+                raise BadInput("--omega", f"{str(v)!r} holds an empty value", rule.allowed())
             try:
                 number = float(part)
             except ValueError:
@@ -158,11 +158,14 @@ def evaluate(
     if tau is not None and is_default(ctx, "tolerance"):
         ctx.params["tolerance"] = tau
     tables = read_config(config)
-    v = settle(ctx, RULES, tables, "theory", config)
+    theory_table = dict(tables.get("theory", {}))
+    from_config = theory_table.pop("omega", [])  # the frequencies: a list, not a flag's value
+    from_config = from_config if isinstance(from_config, list) else [from_config]
+    v = settle(ctx, RULES, {**tables, "theory": theory_table}, "theory", config)
     for name in ("G", "eta"):
         if v[name] is None:
             raise BadInput(f"--{name}", "missing", RULES[name].allowed())
-    omegas = _parse_omegas(omega or [str(w) for w in tables.get("theory", {}).get("omega", [])])
+    omegas = _parse_omegas(omega or [str(w) for w in from_config])
     tau = v["tolerance"]
     try:
         kv = KelvinVoigt(G=v["G"], eta=v["eta"], rho=v["rho"], Ly=v["Ly"])

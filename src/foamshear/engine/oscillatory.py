@@ -189,6 +189,7 @@ def simulate_oscillatory(
     ckpt = Path(checkpoint) if checkpoint is not None else None
     start_cycle = 0
     wall_start = _time.perf_counter()
+    wall_before = 0.0  # wall time of the legs before a resumed checkpoint [s]
     if ckpt is not None:
         saved = _checkpoint.read(ckpt, key)
         if saved is not None:
@@ -196,6 +197,7 @@ def simulate_oscillatory(
             for k in buf:
                 buf[k][...] = saved.arrays["buf_" + k]
             start_cycle = int(saved.arrays["cycle"])
+            wall_before = float(saved.arrays.get("wall_time_s", 0.0))
 
     start = start_cycle * spp
     first = p.transient_cycles * spp  # step of the first sample
@@ -214,6 +216,7 @@ def simulate_oscillatory(
         if ckpt is not None:
             arrays = {"buf_" + k: v for k, v in buf.items()}
             arrays["cycle"] = np.array(c + 1)
+            arrays["wall_time_s"] = np.array(wall_before + _time.perf_counter() - wall_start)
             _checkpoint.write(ckpt, e, key, arrays)
 
     def sample(e: Engine) -> None:
@@ -243,7 +246,7 @@ def simulate_oscillatory(
         if table is not None:
             table.close()
         finish_progress(report)
-    wall_time = _time.perf_counter() - wall_start
+    wall_time = wall_before + _time.perf_counter() - wall_start  # every leg
 
     n_before = p.transient_cycles * p.n_phase  # samples before the first one taken
     times = np.asarray((n_before + np.arange(n_samples)) * sps * dt_used, np.float64)

@@ -320,10 +320,12 @@ def simulate_quasistatic(
 
     start = 1
     wall_start = _time.perf_counter()
+    wall_before = 0.0  # wall time of the legs before a resumed checkpoint [s]
     saved = read_arrays(ckpt, key) if ckpt is not None else None
     if saved is not None:
         st.pos[...] = saved["pos"]
         start = int(saved["step"]) + 1
+        wall_before = float(saved.get("wall_time_s", 0.0))
         for name in buf:
             buf[name][...] = saved["buf_" + name]
     else:
@@ -355,6 +357,7 @@ def simulate_quasistatic(
             payload["buf_" + name] = kept
         payload["pos"] = done_pos
         payload["step"] = np.array(done)
+        payload["wall_time_s"] = np.array(wall_before + _time.perf_counter() - wall_start)
         write_arrays(ckpt, key, payload)
 
     try:
@@ -403,7 +406,7 @@ def simulate_quasistatic(
     finally:
         if table is not None:
             table.close()
-    wall_time = _time.perf_counter() - wall_start
+    wall_time = wall_before + _time.perf_counter() - wall_start  # every leg
     ds = _dataset(buf, packing, st, dgamma, n_steps)
     w, e, r = buf["work"], buf["energy"], buf["released"]
     ds.attrs.update(

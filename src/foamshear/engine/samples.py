@@ -196,6 +196,7 @@ def run_attrs(packing: Packing, engine: Engine, bins: Bins, limit: float) -> dic
         "n_bins": bins.n_bins,
         "skin": SKIN,
         "kernels": "threaded" if engine.threaded else "serial",
+        "kernel_threads": engine.threads,  # the threaded kernels' numbers do not depend on it
         "foamshear_version": __version__,
         "packing_energy": float(pa.get("energy", np.nan)),
         "packing_residual_force": float(pa.get("residual_force", np.nan)),
