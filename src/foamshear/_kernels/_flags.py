@@ -8,7 +8,8 @@ still detected.  Results are deterministic for a given build.
 that calls a ``parallel=True`` one.  Numba (0.68) writes a broken cache entry for a plain
 ``@njit(cache=True)`` caller compiled in a process that took its parallel callee from the cache:
 the next process that loads the caller crashes (a segmentation fault; numba issue #8578).  A
-caller compiled by the parallel pipeline is cached whole.  With every option off the pipeline
+caller compiled by the parallel pipeline loads without fault (the reproducer is a test,
+``tests/unit/test_numba_cache.py``).  With every option off the pipeline
 makes no parallel loop of its own (no array expression, reduction or ``prange`` is rewritten),
 so the caller's code and results are those of a plain ``@njit``.  Every kernel that calls a
 parallel one, directly or through others, carries it (a test checks the call graph); the serial
