@@ -63,7 +63,28 @@ def build_pairs(state, params, skip_wall_pairs):
         `CONTACTS_FIRST_ABOVE` bubbles each run of `CONTACTS_FIRST_SEGMENT` pairs is then
         reordered, the overlapping pairs first (`_contacts_first`).
     """
-    return _build(state, params, skip_wall_pairs)
+    pos = state.pos
+    diam = state.diam
+    n = pos.shape[0]
+    wx, wy, small, ncx, ncy, head, nxt, cell_x, cell_y = _cell_list(state, params)
+    # one pass into generous buffers (dense 2D packings list ≈ 2–3 pairs per bubble); a
+    # second, exactly sized pass only if they overflow
+    cap = 8 * n + 64
+    pi = np.empty(cap, np.uint32)
+    pj = np.empty(cap, np.uint32)
+    count = _scan(wx, wy, diam, state.roles, params.lx, params.hy, params.skin, skip_wall_pairs,
+                  small, ncx, ncy, head, nxt, cell_x, cell_y, pi, pj, 0, n)  # fmt: skip
+    if count > cap:
+        pi = np.empty(count, np.uint32)
+        pj = np.empty(count, np.uint32)
+        _scan(wx, wy, diam, state.roles, params.lx, params.hy, params.skin, skip_wall_pairs,
+              small, ncx, ncy, head, nxt, cell_x, cell_y, pi, pj, 0, n)  # fmt: skip
+    pi = pi[:count].copy()
+    pj = pj[:count].copy()
+    shift, sigma, inv_sigma = _pair_table(pos, diam, pi, pj, params.lx, params.hy)
+    if n > CONTACTS_FIRST_ABOVE:
+        _contacts_first(pos, pi, pj, shift, sigma, inv_sigma, CONTACTS_FIRST_SEGMENT)
+    return _pair_list(state, pi, pj, shift, sigma, inv_sigma)
 
 
 @njit(cache=True, parallel=CALLS_PARALLEL)
@@ -136,33 +157,6 @@ def _cell_list(state, params):
         nxt[i] = head[c]
         head[c] = i
     return wx, wy, small, ncx, ncy, head, nxt, cell_x, cell_y
-
-
-@njit(cache=True)
-def _build(state, params, skip_wall_pairs):
-    """`build_pairs`, serial."""
-    pos = state.pos
-    diam = state.diam
-    n = pos.shape[0]
-    wx, wy, small, ncx, ncy, head, nxt, cell_x, cell_y = _cell_list(state, params)
-    # one pass into generous buffers (dense 2D packings list ≈ 2–3 pairs per bubble); a
-    # second, exactly sized pass only if they overflow
-    cap = 8 * n + 64
-    pi = np.empty(cap, np.uint32)
-    pj = np.empty(cap, np.uint32)
-    count = _scan(wx, wy, diam, state.roles, params.lx, params.hy, params.skin, skip_wall_pairs,
-                  small, ncx, ncy, head, nxt, cell_x, cell_y, pi, pj, 0, n)  # fmt: skip
-    if count > cap:
-        pi = np.empty(count, np.uint32)
-        pj = np.empty(count, np.uint32)
-        _scan(wx, wy, diam, state.roles, params.lx, params.hy, params.skin, skip_wall_pairs,
-              small, ncx, ncy, head, nxt, cell_x, cell_y, pi, pj, 0, n)  # fmt: skip
-    pi = pi[:count].copy()
-    pj = pj[:count].copy()
-    shift, sigma, inv_sigma = _pair_table(pos, diam, pi, pj, params.lx, params.hy)
-    if n > CONTACTS_FIRST_ABOVE:
-        _contacts_first(pos, pi, pj, shift, sigma, inv_sigma, CONTACTS_FIRST_SEGMENT)
-    return _pair_list(state, pi, pj, shift, sigma, inv_sigma)
 
 
 @njit(cache=True)
