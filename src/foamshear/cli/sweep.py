@@ -113,10 +113,10 @@ def _complete(store: Store, points: list[StatePoint]) -> int:
     return sum(store.status(p.key) == "complete" for p in points)
 
 
-def _checkpointed(store_root: Path, points: list[StatePoint]) -> int:
-    """The points with a checkpoint in the store (``STORE/checkpoints/<key>.npz``): started, not
+def _checkpointed(store: Store, points: list[StatePoint]) -> int:
+    """The points with a checkpoint in the store (`Store.checkpoint_path`): started, not
     finished; a run resumes from it."""
-    return sum((store_root / "checkpoints" / f"{p.key}.npz").is_file() for p in points)
+    return sum(store.checkpoint_path(p.key).is_file() for p in points)
 
 
 def interrupted_sweep(s: Session, store_root: Path, points: list[StatePoint]) -> None:
@@ -126,10 +126,10 @@ def interrupted_sweep(s: Session, store_root: Path, points: list[StatePoint]) ->
         from foamshear.workflow.store import Store
 
         try:
-            k = _complete(Store(store_root, create=False), points)
+            st = Store(store_root, create=False)
+            k, held = _complete(st, points), _checkpointed(st, points)
         except Exception:
-            k = 0
-        held = _checkpointed(store_root, points)
+            k = held = 0
         runs = "run" if held == 1 else "runs"
         kept = f", and {held} started {runs} in {'its' if held == 1 else 'their'} checkpoint"
         kept = kept if held else ""
@@ -208,7 +208,7 @@ def run(
         if executor == "local"
         else f"on a LocalCluster of {workers or n_cores} workers"
     )
-    held = _checkpointed(st.root, points)
+    held = _checkpointed(st, points)
     if 0 < complete < len(points) or held:
         s.note(f"resuming: {complete} of {len(points)} runs are complete in {store}"
                + (f", {held} resume from their checkpoint" if held else ""))  # fmt: skip
@@ -283,26 +283,18 @@ def status(
     log_file: LogFile = None,
 ) -> None:
     """Complete, failed, corrupt (and, with SPEC, missing) records; the errors of failed ones."""
-    from foamshear.workflow.store import Store, StoreError
-    from foamshear.workflow.sweep import SweepError, expand, load_spec, sweep_status
+    from foamshear.workflow.store import StoreError
+    from foamshear.workflow.sweep import SweepError, load_spec, sweep_status
 
     s = session()
     try:
         sweep = load_spec(spec) if spec is not None else None
     except (SweepError, ValueError) as exc:
         raise BadInput("SPEC", str(exc), "a sweep specification (TOML)") from None
-    if sweep is not None and not store.exists():  # not run yet: every point is missing
-        n = sum(p.kind.folder == "records" for p in expand(sweep))
-        s.start()
-        s.result(f"{n} points: 0 complete, 0 failed, 0 corrupt, {n} missing (no store "
-                 f"{str(store)!r} yet: `sweep run` makes it)")  # fmt: skip
-        return
-    try:
-        st = Store(store, create=False)
+    try:  # with a SPEC, a store not made yet counts every point missing
+        info: dict[str, Any] = sweep_status(store, sweep)
     except StoreError as exc:
         raise BadInput("--store", str(exc), "a foamshear store") from None
-    try:
-        info: dict[str, Any] = sweep_status(st, sweep)
     except (SweepError, ValueError) as exc:
         raise BadInput("SPEC", str(exc), "a sweep specification (TOML)") from None
     s.start()
@@ -311,6 +303,8 @@ def status(
     line += f"{c['corrupt']} corrupt"
     if spec is not None:
         line += f", {c['missing']} missing"
+        if not store.exists():
+            line += f" (no store {str(store)!r} yet: `sweep run` makes it)"
     p = info["packings"]
     s.result(f"{line}; packings: {p['complete']} complete, {p['failed']} failed")
     for f in info["failed"]:

@@ -110,13 +110,19 @@ def sweep_status(
 ) -> dict[str, Any]:
     """Counts of records by status, and the failed ones with their errors.
 
-    With a ``sweep``, only its points are counted (and those not yet run are ``missing``);
-    without, every record in the store.
+    With a ``sweep``, only its points are counted (and those not yet run are ``missing``, all
+    of them where the store is not made yet); without, every record in the store.
     """
-    if not isinstance(store, Store):
-        store = Store(store, create=False)
+    made: Store | None
+    if isinstance(store, Store):
+        made = store
+    elif sweep is None or os.path.exists(store):
+        made = Store(store, create=False)
+    else:  # not made yet: every point of the sweep is missing
+        made = None
     if sweep is None:
-        keys = store.keys()
+        assert made is not None
+        keys = made.keys()
         labels = {k: k for k in keys}
     else:
         pts = expand(sweep) if isinstance(sweep, SweepSpec) else list(sweep)
@@ -126,14 +132,16 @@ def sweep_status(
     counts = {"complete": 0, "failed": 0, "corrupt": 0, "missing": 0}
     failed = []
     for k in keys:
-        st = store.status(k)
+        st = made.status(k) if made is not None else "missing"
         counts[st] += 1
         if st == "failed":
-            err = store.error(k) or {}
+            assert made is not None
+            err = made.error(k) or {}
             failed.append({"key": k, "label": labels[k], "error": err.get("error", "?")})
+    none = {"complete": 0, "failed": 0, "corrupt": 0}
     return {
         "counts": counts,
         "total": len(keys),
         "failed": failed,
-        "packings": store.summary("packings"),
+        "packings": made.summary("packings") if made is not None else none,
     }

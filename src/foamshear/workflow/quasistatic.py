@@ -81,7 +81,7 @@ def run_quasistatic_task(
         return {"key": key, "status": "skipped"}
     started = _now()
     t0 = time.perf_counter()
-    checkpoint = store.root / "checkpoints" / f"{key}.npz"
+    checkpoint = store.checkpoint_path(key)
     try:
         pstatus = store.status(pkey, "packings")
         if pstatus != "complete":

@@ -237,6 +237,11 @@ class Store:
         """Directory of the packing record ``key``."""
         return self.path("packings", key)
 
+    def checkpoint_path(self, key: str) -> Path:
+        """Checkpoint file of the state point ``key`` while it runs (``checkpoints/<key>.npz``;
+        a killed run resumes from it, a finished one removes it)."""
+        return self.root / "checkpoints" / f"{key}.npz"
+
     def keys(self, kind: Kind = "records") -> list[str]:
         """Keys of all directories of ``kind`` (complete or not), sorted."""
         base = self.root / kind

@@ -542,7 +542,7 @@ def _compute_oscillatory(store: Store, point: StatePoint) -> Output:
     from foamshear.engine.simulation import simulate_oscillatory
 
     packing = load_packing(store, point)
-    checkpoint = store.root / "checkpoints" / f"{point.key}.npz"
+    checkpoint = store.checkpoint_path(point.key)
     checkpoint.parent.mkdir(exist_ok=True)
     kwargs = point.run.model_dump()
     try:  # resumes from the checkpoint a killed attempt left (bit-identical)
