@@ -113,6 +113,17 @@ def test_sweep_run_keeps_another_sweeps_table(tmp_path) -> None:
     assert res.exit_code == 0
     with xr.open_dataset(table, engine="h5netcdf") as ds:
         assert ds.attrs["sweep"] == "b"
+    # two unnamed sweeps (both "sweep") of one store: told apart by their specification files
+    spec_c, spec_d = tmp_path / "c.toml", tmp_path / "d.toml"
+    spec_c.write_text(body + "n_phase = 16\n")
+    spec_d.write_text(body + "n_phase = 32\n")
+    assert sweep(spec_c, "sc").exit_code == 0
+    own = tmp_path / "sc" / "sweep.nc"
+    before = own.read_bytes()
+    res = sweep(spec_d, "sc")
+    assert res.exit_code == 2 and "is the table of another specification" in res.output
+    assert str(spec_c) in res.output and own.read_bytes() == before
+    assert sweep(spec_c, "sc").exit_code == 0  # its own table, again
 
 
 def test_the_interrupt_line_and_the_resume_name_the_started_runs_checkpoints(tmp_path) -> None:

@@ -187,7 +187,7 @@ def run(
         file_output(output, what="a NetCDF file name")
     table = output if output is not None else store / "sweep.nc"
     if table.exists() and not overwrite:
-        why = _not_own_table(table, store, sweep.name)
+        why = _not_own_table(table, store, sweep.name, spec)
         if why:
             raise BadInput(
                 "--output",
@@ -231,6 +231,7 @@ def run(
         )
     ds = result.dataset()
     ds.attrs["sweep"] = sweep.name
+    ds.attrs["spec"] = str(spec.resolve())
     out = output or st.root / "sweep.nc"
     tmp = out.with_name(out.name + ".tmp")
     ds.to_netcdf(tmp, engine="h5netcdf")
@@ -249,9 +250,11 @@ def run(
         raise typer.Exit(1)
 
 
-def _not_own_table(path: Path, store: Path, name: str) -> str | None:
+def _not_own_table(path: Path, store: Path, name: str, spec: Path) -> str | None:
     """Why the file at ``path`` is not this sweep's own gathered table (the table of the sweep
-    ``name`` gathered from ``store``), or None if it is."""
+    ``name`` of the specification file ``spec``, gathered from ``store``), or None if it is.
+    A table written before tables named their specification counts as the sweep's by its
+    name."""
     try:
         import xarray as xr
 
@@ -266,6 +269,8 @@ def _not_own_table(path: Path, store: Path, name: str) -> str | None:
         return f"is the table of another store ({attrs.get('store')!r})"
     if str(attrs.get("sweep", name)) != name:
         return f"is the table of another sweep ({attrs.get('sweep')!r})"
+    if Path(str(attrs.get("spec", spec))).resolve() != spec.resolve():
+        return f"is the table of another specification ({attrs.get('spec')!r})"
     return None
 
 
