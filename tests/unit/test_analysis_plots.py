@@ -71,3 +71,16 @@ def test_save_figure_keeps_dots_in_the_stem(tmp_path):
     paths = save_figure(fig, tmp_path / "profiles_0.03")
     assert [p.name for p in paths] == ["profiles_0.03.pdf", "profiles_0.03.png"]
     assert all(p.is_file() for p in paths)
+
+
+def test_a_modulus_error_reaching_zero_is_drawn_upwards_only() -> None:
+    """One ω with G'' ± a larger error: on log axes the lower bar would run to the bottom."""
+    from foamshear.plotting.analysis import plot_moduli
+
+    ax = plot_moduli([0.01], [2e-3], [1e-4], [1e-4], [5e-4])
+    bars = [c for c in ax.collections if len(c.get_segments())]
+    lows = [min(seg[:, 1].min() for seg in c.get_segments()) for c in bars]
+    assert len(bars) == 2 and min(lows) > 0  # G' from 1.9e-3, G'' from its value 1e-4 up
+    assert max(seg[:, 1].max() for seg in bars[1].get_segments()) == pytest.approx(6e-4)
+    assert "G'': error ≥ value at 1 ω" in ax.get_legend().get_title().get_text()
+    plt.close(ax.figure)

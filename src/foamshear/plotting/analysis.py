@@ -402,7 +402,11 @@ def plot_moduli(
     G_loss_err: ArrayLike | None = None,
     ax: Axes | None = None,
 ) -> Axes:
-    """G'(ω) and G''(ω) on log–log axes (non-positive values left out, and said so)."""
+    """G'(ω) and G''(ω) on log–log axes (non-positive values left out, and said so).
+
+    An error bar reaching zero or below is drawn upwards only: on a log axis its lower end would
+    run to the bottom of the plot.  The legend counts such bars.
+    """
     ax = axes_or_new(ax)
     w = np.asarray(omega, float)
     hidden = []
@@ -411,9 +415,16 @@ def plot_moduli(
         (G_loss, G_loss_err, "G''", "s"),
     ):
         v = np.asarray(vals, float)
-        e = None if errs is None else np.asarray(errs, float)
         pos = v > 0
-        ax.errorbar(w[pos], v[pos], yerr=None if e is None else e[pos], fmt=mk + "-", capsize=1.5,
+        yerr = None
+        if errs is not None:
+            e = np.asarray(errs, float)[pos]
+            reaches_zero = e >= v[pos]
+            yerr = np.vstack([np.where(reaches_zero, 0.0, e), e])
+            if np.any(reaches_zero):
+                hidden.append(f"{name}: error ≥ value at {np.count_nonzero(reaches_zero)} ω "
+                              "(lower bar not drawn)")  # fmt: skip
+        ax.errorbar(w[pos], v[pos], yerr=yerr, fmt=mk + "-", capsize=1.5,
                     mfc="none" if mk == "s" else None, label=f"${name}$")  # fmt: skip
         if np.any(~pos):
             hidden.append(f"{name} ≤ 0 at {np.count_nonzero(~pos)} ω (not shown)")
