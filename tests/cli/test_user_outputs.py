@@ -186,3 +186,18 @@ def test_threads_flag_runs_the_threaded_kernels_and_says_so(tmp_path: Path, pack
     assert runs["1"].attrs["kernels"] == "serial" and runs["2"].attrs["kernels"] == "threaded"
     assert runs["1"].attrs["kernel_threads"] == 1 and runs["2"].attrs["kernel_threads"] == 2
     np.testing.assert_allclose(runs["2"].ux.values, runs["1"].ux.values, rtol=0, atol=1e-10)
+
+
+def test_a_log_to_a_pipe_has_no_blank_lines(tmp_path: Path, packing_gsd: Path) -> None:
+    """Standard error not a terminal: no progress bar, and no empty line where it would be
+    (rich's display wrote one as it closed)."""
+    run = foamshear(
+        "run", "oscillatory", "--packing", packing_gsd, *TINY_RUN, "-o", "r", cwd=tmp_path
+    )
+    spec = tmp_path / "tiny.toml"
+    spec.write_text("n_total = 80\n[oscillatory]\nomega = 0.4\ncycles = 1\ntransient_cycles = 0\n")
+    sweep = foamshear("sweep", "run", spec, "--store", "st", "--executor", "local", cwd=tmp_path)
+    for res in (run, sweep):
+        assert res.returncode == 0, res
+        lines = (res.stderr + res.stdout).splitlines()
+        assert lines and all(line.strip() for line in lines), res

@@ -701,7 +701,7 @@ class Session:
             elapsed = max(time.perf_counter() - start, 1e-9)
             return f"{(done - first[0]) / elapsed:,.0f} steps/s"
 
-        if self.quiet:
+        if self.quiet or not sys.stderr.isatty():  # no bar where it cannot be redrawn
 
             def silent(done: int, total: int) -> None:
                 check_interrupt()
@@ -716,7 +716,7 @@ class Session:
             TimeElapsedColumn(),
             TimeRemainingColumn(),
         )
-        with Progress(*columns, console=self.console, transient=not sys.stderr.isatty()) as bar:
+        with Progress(*columns, console=self.console) as bar:
             task = bar.add_task(label, total=1, rate="")
 
             def update(done: int, total: int) -> None:
@@ -747,7 +747,7 @@ class Session:
                 failed += 1
                 self.note(f"failed {result['key']}: {result.get('error', '?')}")
 
-        if self.quiet:
+        if self.quiet or not sys.stderr.isatty():  # no bar where it cannot be redrawn
 
             def silent(done: int, n: int, result: dict[str, Any]) -> None:
                 count(result)
@@ -763,7 +763,7 @@ class Session:
             TimeElapsedColumn(),
             TimeRemainingColumn(),
         )
-        with Progress(*columns, console=self.console, transient=not sys.stderr.isatty()) as bar:
+        with Progress(*columns, console=self.console) as bar:
             task = bar.add_task(label, total=max(total, 1), failed="")
 
             def update(done: int, n: int, result: dict[str, Any]) -> None:
