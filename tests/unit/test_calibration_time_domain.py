@@ -10,6 +10,7 @@ import pytest
 from foamshear.linear.response import linear_response
 from foamshear.paper.yielding import (
     geometry_row_time_domain,
+    geometry_rows_on_disk,
     time_domain_omegas,
     time_domain_path,
     time_domain_plan,
@@ -101,6 +102,21 @@ def test_the_seeds_on_disk_are_those_of_every_row_file(tmp_path):
                                    ("paper", 11, 1.0, 0.88)]:  # fmt: skip
         path = time_domain_path(tmp_path, geometry, seed, b, phi, 0.8)
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text("{}")
-    (tmp_path / "geometry" / "paper_s7_b2.json").write_text("{}")  # a linear row, not a td one
+        path.write_text(json.dumps({"geometry": geometry, "seed": seed}))
+    linear = {"geometry": "paper", "seed": 7}  # a linear row, not a time-domain one
+    (tmp_path / "geometry" / "paper_s7_b2.json").write_text(json.dumps(linear))
     assert time_domain_seeds(tmp_path) == [0, 2, 11]
+
+
+def test_the_linear_geometry_rows_are_chosen_by_their_fields(tmp_path):
+    """φ and b* read from each row; the time-domain rows beside them are not linear rows."""
+    folder = tmp_path / "geometry"
+    folder.mkdir()
+    rows = {"paper_s0_b2.json": (0.86, 2.0), "raft_s1_b2.json": (0.86, 2.0),
+            "paper_s0_phi0.87_b2.json": (0.87, 2.0), "paper_s0_b0.5.json": (0.86, 0.5),
+            "paper_s0_b2_td.json": (0.86, 2.0)}  # fmt: skip
+    for name, (phi, b) in rows.items():
+        (folder / name).write_text(json.dumps({"geometry": name[:5], "phi": phi, "damping": b}))
+    got = geometry_rows_on_disk(tmp_path, phi=0.86, damping=2.0)
+    assert [r["geometry"] for r in got] == ["paper", "raft_"]
+    assert len(geometry_rows_on_disk(tmp_path, phi=0.87, damping=2.0)) == 1

@@ -41,7 +41,6 @@ import functools
 import json
 import math
 import os
-import re
 import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -78,6 +77,7 @@ __all__ = [
     "flow_points",
     "geometry_aqs",
     "geometry_row_time_domain",
+    "geometry_rows_on_disk",
     "geometry_table",
     "jamming_phis",
     "jamming_scan",
@@ -1677,8 +1677,7 @@ def tables(
     write_table(t / "must_show", must)
     crossover = {k: _mean_std([r.get(f"gamma_dot_{k}", math.nan) for r in groups["n1280"]])[0]
                  for k in ("rule", "hb", "2sy")}  # fmt: skip
-    geo_rows = [json.loads(p.read_text()) for p in sorted((out / "geometry").glob("*_b2.json"))
-                if re.fullmatch(r"[a-z]+_s\d+_b2\.json", p.name)]  # φ = 0.86 only  # fmt: skip
+    geo_rows = geometry_rows_on_disk(out, phi=0.86, damping=2.0)
     geo = geometry_table(geo_rows, crossover) if geo_rows else []
     write_table(t / "geometry", geo)
     result: dict[str, Any] = {"groups": groups, "must_show": must, "geometry": geo}
@@ -2031,11 +2030,21 @@ def calibration_scan_time_domain(
     return rows
 
 
+def geometry_rows_on_disk(out: Path, phi: float, damping: float) -> list[dict[str, Any]]:
+    """The linear-response rows of `geometry_row` on disk (`_geometry_path`; not the
+    time-domain ones, `time_domain_path`) at φ = ``phi`` and b* = ``damping``, by their own
+    fields, in file-name order."""
+    folder = Path(out) / "geometry"
+    linear = sorted(set(folder.glob("*.json")) - set(folder.glob("*_td.json")))
+    return [r for r in _rows_on_disk(linear)
+            if math.isclose(r["phi"], phi) and math.isclose(r["damping"], damping)]  # fmt: skip
+
+
 def time_domain_seeds(out: Path) -> list[int]:
-    """The seeds that have a time-domain row on disk (`time_domain_path`), ascending."""
-    found = {int(m.group(1)) for f in (Path(out) / "geometry").glob("*_td.json")
-             if (m := re.search(r"_s(\d+)_", f.name))}  # fmt: skip
-    return sorted(found)
+    """The seeds that have a time-domain row on disk (`time_domain_path`), ascending: each row's
+    own ``seed``."""
+    rows = _rows_on_disk(sorted((Path(out) / "geometry").glob("*_td.json")))
+    return sorted({int(row["seed"]) for row in rows})
 
 
 def write_calibration_time_domain(
