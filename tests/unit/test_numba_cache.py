@@ -62,19 +62,25 @@ def test_default_base_without_the_environment(monkeypatch, tmp_path):
 
 
 def test_kernels_cached_reads_numbas_index(tmp_path, monkeypatch):
-    """The rule of `kernels_cached`, on numba's own index files: a kernel that ran is cached;
-    in an empty cache nothing is (the command line's compile note)."""
+    """The rule of `kernels_cached`, on numba's own index files: the kernels of a run that ran
+    are cached; in an empty cache nothing is, and a run is cached only when all of its
+    kernels are, the integrator, the list build and the measuring ones (the command line's
+    compile note)."""
     import foamshear._kernels._cache as cache
     from foamshear import make_packing, simulate_oscillatory
     from foamshear.engine.engine import kernels_cached
 
     simulate_oscillatory(make_packing(n_total=40, seed=3), omega=0.5, cycles=1,
                          transient_cycles=0, threads=1)  # fmt: skip
-    assert kernels_cached(1, 40, "gear")  # its .nbi is in this build's cache now
+    assert kernels_cached(1, 40, "gear")  # their .nbi are in this build's cache now
     monkeypatch.setattr(cache, "cache_dir", lambda base=None: tmp_path)
     assert not kernels_cached(1, 40, "gear")
     (tmp_path / "_kernels_x").mkdir()
-    (tmp_path / "_kernels_x" / "integrate.advance_gear5-170.py311.nbi").write_bytes(b"")
+    names = ["integrate.advance_gear5", "neighbors.build_pairs", "forces.observe"]
+    for name in names:
+        (tmp_path / "_kernels_x" / f"{name}-170.py311.nbi").write_bytes(b"")
+    assert not kernels_cached(1, 40, "gear")  # the profiles' kernel is not
+    (tmp_path / "_kernels_x" / "sampling.sample-40.py311.nbi").write_bytes(b"")
     assert kernels_cached(1, 40, "gear")
     assert not kernels_cached(1, 40, "verlet") and not kernels_cached(2, 40, "gear")
 

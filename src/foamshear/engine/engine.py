@@ -127,22 +127,24 @@ def resolve_threads(threads: int | None, n_bubbles: int) -> int:
 
 
 def kernels_cached(threads: int | None, n_bubbles: int, integrator: str) -> bool:
-    """Whether numba's cache of this build holds the integrator kernel that an engine of
-    ``threads`` (`resolve_threads`) on ``n_bubbles`` would run; False: its first step compiles
-    the kernels (a minute or more), later runs load them."""
+    """Whether numba's cache of this build holds every kernel that a run of an engine of
+    ``threads`` (`resolve_threads`) on ``n_bubbles`` calls: its integrator, list build, and
+    measuring kernels (with and without profiles).  False: its first steps or measurements
+    compile the missing ones (a minute or more), later runs load them."""
     from foamshear._kernels._cache import cache_dir
 
-    blocked = resolve_threads(threads, n_bubbles) != 1
-    gear = integrator == "gear"
-    kernel = {
-        (True, True): advance_gear5_blocked,
-        (True, False): advance_verlet_blocked,
-        (False, True): advance_gear5,
-        (False, False): advance_verlet,
-    }[(blocked, gear)]
-    fn = kernel.py_func  # numba's index file: <module>.<function>-<line>.py3XX.nbi
-    name = f"{fn.__module__.rsplit('.', 1)[-1]}.{fn.__name__}"
-    return any(cache_dir().glob(f"*/{name}-*.nbi"))
+    if resolve_threads(threads, n_bubbles) != 1:
+        advance = advance_gear5_blocked if integrator == "gear" else advance_verlet_blocked
+        kernels = (advance, build_pairs_blocked, observe_blocked, sample_blocked)
+    else:
+        advance = advance_gear5 if integrator == "gear" else advance_verlet
+        kernels = (advance, build_pairs, observe, sample)
+    for kernel in kernels:
+        fn = kernel.py_func  # numba's index file: <module>.<function>-<line>.py3XX.nbi
+        name = f"{fn.__module__.rsplit('.', 1)[-1]}.{fn.__name__}"
+        if not any(cache_dir().glob(f"*/{name}-*.nbi")):
+            return False
+    return True
 
 
 class SimulationError(RuntimeError):
