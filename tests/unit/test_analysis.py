@@ -238,6 +238,25 @@ def test_velocity_profile_of_a_theory_run() -> None:
     assert vp.to_dataset()["profile"].shape == (16,)
 
 
+def test_a_run_without_transient_leaves_out_its_start_from_rest(packing_factory) -> None:
+    """With no transient cycle the first peak instant is t = 0, the packing at rest (v_x = 0
+    by construction): the profile is that of the later cycles, and none without them."""
+    from foamshear import simulate_oscillatory
+
+    kw = dict(omega=0.4, amplitude=0.8, transient_cycles=0, n_phase=8)
+    packing = packing_factory(n_total=80, seed=2)
+    run = simulate_oscillatory(packing, cycles=3, **kw).dataset
+    assert np.all(run["vx_peak"].values[0] == 0.0) and np.any(run["vx_peak"].values[1] != 0.0)
+    vp = VelocityProfile().compute(run)
+    later = VelocityProfile().compute(run.isel(cycle=slice(1, None)))
+    np.testing.assert_array_equal(vp.profile, later.profile)
+    alt = VelocityProfile().compute(run.drop_vars(["vx_peak", "vx_peak_rms"]))
+    np.testing.assert_allclose(alt.profile, vp.profile, atol=1e-12)  # the vx samples: the same
+    one = simulate_oscillatory(packing, cycles=1, **kw).dataset
+    with pytest.raises(ValueError, match="only peak instant measured is t = 0"):
+        VelocityProfile().compute(one)
+
+
 def test_velocity_profile_error_bars_are_the_within_bin_rms() -> None:
     rng = np.random.default_rng(3)
     y = np.array([1.0, 3.0])

@@ -59,7 +59,9 @@ class VelocityProfile(_base._Compute):
 
         Uses ``vx_peak`` (cycle, bin) and ``vx_peak_rms`` if present, else the samples of ``vx``
         (and ``vx_rms``) at ωt ≡ 0 (mod 2π); ``y``; attributes ``omega``, ``Ly`` and, for
-        ``normalize="drive"``, ``amplitude``.
+        ``normalize="drive"``, ``amplitude``.  A cycle whose peak instant is the start from rest
+        (``t_cycle`` = 0 and every ``vx_peak`` exactly 0: a run without a transient cycle) is
+        left out; a ValueError if no other is measured.
         """
         what = "VelocityProfile"
         _base.require_variables(data, ["y"], what)
@@ -69,13 +71,26 @@ class VelocityProfile(_base._Compute):
             dims = ("cycle", ...) if "cycle" in data["vx_peak"].dims else (...,)
             vx = data["vx_peak"].transpose(*dims).values
             rms = data["vx_peak_rms"].transpose(*dims).values if "vx_peak_rms" in data else None
+            if "cycle" in data["vx_peak"].dims and "t_cycle" in data.coords:
+                # a run with no transient cycle: its first peak instant is t = 0, the packing at
+                # rest (every v_x exactly 0 by construction), which measures nothing
+                rest = (data["t_cycle"].values == 0.0) & np.all(vx == 0.0, axis=1)
+                if np.all(rest):
+                    raise ValueError(
+                        f"{what}: the only peak instant measured is t = 0, the packing at rest "
+                        "(v_x = 0); run a transient cycle or more cycles"
+                    )
+                vx = vx[~rest]
+                rms = None if rms is None else rms[~rest]
         else:
             _base.require_variables(data, ["vx", "time"], what)
             phase = np.mod(omega * data["time"].values / (2 * math.pi) + 0.5, 1.0) - 0.5
-            sel = np.abs(phase) < 1e-6
+            all_vx = data["vx"].transpose("time", ...).values
+            at_rest = (data["time"].values == 0.0) & np.all(all_vx == 0.0, axis=1)
+            sel = (np.abs(phase) < 1e-6) & ~at_rest
             if not np.any(sel):
-                raise ValueError(f"{what}: no vx_peak and no vx sample at t = 2πp/ω")
-            vx = data["vx"].transpose("time", ...).values[sel]
+                raise ValueError(f"{what}: no vx_peak and no vx sample at t = 2πp/ω > 0")
+            vx = all_vx[sel]
             rms = data["vx_rms"].transpose("time", ...).values[sel] if "vx_rms" in data else None
         A = _base.attribute(data, "amplitude", what) if self.normalize == "drive" else math.nan
         return self.compute_arrays(
