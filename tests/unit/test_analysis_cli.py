@@ -60,7 +60,31 @@ def test_analyze_writes_summary_tables_and_finds_omega_p(tmp_path: Path) -> None
     assert (out / "oscillatory.nc").exists() and (out / "flow_curve.nc").exists()
     with xr.open_dataset(out / "osc_03_analysis.nc", engine="h5netcdf") as per_run:
         assert {"delta", "delta_err", "profile", "profile_err"} <= set(per_run.data_vars)
-    assert "phase_crossover: omega_p" in result.output
+    assert f"phase_crossover: omega_p = {pc['omega_p']:.4g} ± {pc['omega_p_err']:.4g}" in (
+        result.output
+    )
+
+
+def test_the_result_line_says_which_fits_are_not_determined() -> None:
+    """An error as large as the value, or too few points on a side of ω_p: no number alone."""
+    from foamshear.cli.analyze import _summary_items
+
+    wild = {"omega_p": 0.028022336892, "omega_p_err": 22804607.9, "n": 1.0011847898,
+            "n_err": 677368.35, "n_dropped": 0, "bracketed": True}  # fmt: skip
+    assert _summary_items("phase_crossover", wild) == [
+        "omega_p not determined (0.02802 ± 2.28e+07)", "n not determined (1.001 ± 6.774e+05)",
+        "n_dropped = 0",
+    ]  # fmt: skip
+    edge = {**wild, "omega_p_err": 0.001, "n_err": 0.1, "bracketed": False}
+    assert _summary_items("phase_crossover", edge)[0] == (
+        "omega_p not determined (fewer than two points on a side of it)"
+    )
+    good = {**edge, "bracketed": True}
+    assert _summary_items("phase_crossover", good)[:2] == ["omega_p = 0.02802 ± 0.001",
+                                                           "n = 1.001 ± 0.1"]  # fmt: skip
+    shape = {"omega_nl": 0.05, "omega_nl_status": "ok", "omega_d": None,
+             "omega_d_status": "not reached"}  # fmt: skip
+    assert _summary_items("profile_shape", shape) == ["omega_nl = 0.05", "omega_d not reached"]
 
 
 def test_analyze_with_figures_and_too_few_points(tmp_path: Path) -> None:

@@ -513,6 +513,36 @@ def _figures(
     return paths
 
 
+def _number(x: Any) -> str:
+    return f"{x:.4g}" if isinstance(x, float) else str(x)
+
+
+def _estimate(part: dict[str, Any], name: str, why: str | None = None) -> str:
+    """``name = value ± error`` of a fit result, or why it is not determined: ``why`` given, or
+    an error as large as the value (the figure's rule)."""
+    value, err = part.get(name), part.get(f"{name}_err")
+    if value is None or why:
+        return f"{name} not determined ({why or 'no value'})"
+    if err is None:
+        return f"{name} = {_number(value)}"
+    if not abs(err) < abs(value):
+        return f"{name} not determined ({_number(value)} ± {_number(err)})"
+    return f"{name} = {_number(value)} ± {_number(err)}"
+
+
+def _summary_items(key: str, part: dict[str, Any]) -> list[str]:
+    """The result line's items of one analysis of the summary."""
+    if key == "profile_shape":
+        return [f"{n} = {_number(part[n])}" if part.get(f"{n}_status") == "ok"
+                else f"{n} {part.get(f'{n}_status', 'not determined')}"
+                for n in ("omega_nl", "omega_d")]  # fmt: skip
+    if key == "phase_crossover":
+        why = None if part.get("bracketed", True) else "fewer than two points on a side of it"
+        return [_estimate(part, "omega_p", why), _estimate(part, "n", why),
+                f"n_dropped = {part.get('n_dropped')}"]  # fmt: skip
+    return [f"{n} = {_number(part.get(n))}" for n in ("gamma_dot_c", "omega_c", "power_law_alpha")]
+
+
 def _report(s: Session, summary: dict[str, Any], written: list[Path]) -> None:
     for row in summary["runs"]:
         if row["protocol"] == "oscillatory":
@@ -520,16 +550,12 @@ def _report(s: Session, summary: dict[str, Any], written: list[Path]) -> None:
                 f"{row['run']}: omega = {row['omega']:.4g}  Delta = {row['Delta']:.4g} "
                 f"± {row['Delta_err']:.2g} rad  delta_bottom = {row['delta_bottom']:.4g}"
             )
-    for key, names in (
-        ("profile_shape", ("omega_nl", "omega_d")),
-        ("phase_crossover", ("omega_p", "omega_p_err", "n", "n_err", "n_dropped")),
-        ("flow_curve", ("gamma_dot_c", "omega_c", "power_law_alpha")),
-    ):
+    for key in ("profile_shape", "phase_crossover", "flow_curve"):
         if key in summary:
             part = summary[key]
             if "error" in part:
                 s.result(f"{key}: not computed ({part['error']})")
             else:
-                s.result(f"{key}: " + "  ".join(f"{n} = {part.get(n)}" for n in names))
+                s.result(f"{key}: " + "  ".join(_summary_items(key, part)))
     for p in written:
         s.result(f"wrote {p}")
