@@ -178,3 +178,35 @@ def test_ctrl_c_in_reproduce_stops_the_workers_and_the_same_command_resumes(
         if "wall_time" in name:  # how long it took is the only thing allowed to differ
             continue
         np.testing.assert_array_equal(resumed[name].values, reference[name].values, err_msg=name)
+
+
+_SLOW_TEARDOWN = """
+import atexit, time, typer
+from foamshear.cli._common import command, main, session
+
+app = typer.Typer()
+
+@app.command()
+@command
+def work(quiet: bool = False) -> None:
+    atexit.register(time.sleep, 3.0)  # a slow shutdown, as a Dask cluster's can be
+    session().result("done")
+
+main(app, ["--quiet"])
+"""
+
+
+def test_a_ctrl_c_after_the_command_finished_keeps_its_exit_status(tmp_path: Path) -> None:
+    """The result is written: a Ctrl-C during the interpreter's shutdown changes nothing."""
+    import subprocess
+    import sys
+
+    from tests.cli._cli import env
+
+    proc = subprocess.Popen([sys.executable, "-c", _SLOW_TEARDOWN], cwd=tmp_path, env=env(),
+                            text=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
+    assert proc.stdout is not None and proc.stdout.readline() == "done\n"
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 0 and err == "", (proc.returncode, err)

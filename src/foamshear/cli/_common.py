@@ -7,7 +7,7 @@
   every parameter is checked (`Num`, `OneOf`, `settle`) before any file or folder is created.
 * **Interrupts**: SIGINT (Ctrl-C) and SIGTERM end a command with one line saying where it
   stopped and exit status 128 + the signal's number (130, 143), never a traceback (`command`,
-  `deferred`, `check_interrupt`).
+  `deferred`, `check_interrupt`); once the command has finished they are ignored to the exit.
 * **Output safety** (`claim_folder`, `claim_file`): an output that holds anything but this
   command's own record of the same parameters (``command.json``) or of a run that failed is
   refused unless ``--overwrite``; ``--overwrite`` also does this command's own output again.
@@ -894,7 +894,9 @@ def command(fn: F) -> F:
                 s.log_file = Path(log_file)
             with _signals_handled():
                 try:
-                    return fn(*args, **kwargs)
+                    result = fn(*args, **kwargs)
+                    _STATE.defer += 1  # done: a signal from now on is recorded, not raised
+                    return result
                 except Interrupted as exc:
                     _quiet_shutdown()
                     s.start()
@@ -1001,11 +1003,20 @@ def _usage_line(exc: click_exceptions.UsageError) -> str:
     return BadInput(where, message.rstrip("."), f"see {where} --help").line
 
 
+def _ignore_signals() -> None:
+    """SIGINT and SIGTERM ignored from here to the exit (the interpreter's shutdown), so that a
+    finished command's exit status stays its own."""
+    if threading.current_thread() is threading.main_thread():
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
+
+
 def main(app: typer.Typer, args: Sequence[str] | None = None) -> None:
     """Run the command line and exit with its status (usage errors: one line, status 2)."""
     cmd = typer.main.get_command(app)
     try:
         code = cmd.main(args=args, prog_name="foamshear", standalone_mode=False)
+        _ignore_signals()  # the command has finished: a late Ctrl-C changes nothing
     except click_exceptions.UsageError as exc:
         if type(exc).__name__ == "NoArgsIsHelpError":  # a group without its command: its help
             typer.echo(exc.format_message(), err=True)
