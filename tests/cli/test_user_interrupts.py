@@ -31,7 +31,7 @@ LONG_ARGS = ["--omega", "0.002", "--cycles", "4", "--transient-cycles", "1"]
 N_CYCLES = LONG["cycles"] + LONG["transient_cycles"]
 
 INTERRUPTED = re.compile(
-    r"interrupted at cycle (\d+) of (\d+); checkpoint saved; "
+    r"interrupted after (\d+) of (\d+) cycles; checkpoint saved; "
     r"run the same command again to resume"
 )
 
@@ -88,14 +88,14 @@ def test_ctrl_c_then_sigterm_then_the_same_command_completes_as_if_uninterrupted
     wait_for(lambda: _cycle(ckpt) > first, proc, timeout=120)
     res = interrupt(proc, signal.SIGTERM, group=False)
     second = _assert_clean_end(res, 128 + signal.SIGTERM)
-    assert f"resuming from the checkpoint at cycle {first} of {N_CYCLES}" in res.output
+    assert f"resuming from the checkpoint after {first} of {N_CYCLES} cycles" in res.output
     assert second > first
     wall_second = _checkpoint_wall(ckpt)  # the first leg's time, and the second's to cycle `second`
     assert wall_second > wall_first
 
     res = foamshear(*args, cwd=tmp_path)
     assert res.returncode == 0, res
-    assert f"resuming from the checkpoint at cycle {second} of {N_CYCLES}" in res.output
+    assert f"resuming from the checkpoint after {second} of {N_CYCLES} cycles" in res.output
     assert not ckpt.exists()
     with xr.open_dataset(tmp_path / "run1" / "run.nc", engine="h5netcdf") as ds:
         resumed = ds.load()

@@ -254,6 +254,9 @@ def test_analyze_again_reports_and_skips_and_overwrite_redoes(
     args = ["analyze", finished_run, "-o", "ana", "--no-figures"]
     first = foamshear(*args, cwd=tmp_path)
     assert first.returncode == 0, first
+    # one cycle from rest: its only peak instant is t = 0, so no profile, and it says so
+    assert "run1: no velocity profile (" in first.stderr, first
+    assert "profile_shape: not computed (the run has no velocity profile)" in first.stdout, first
     before = _mtimes(tmp_path / "ana")
     assert "summary.json" in before and "run1_analysis.nc" in before
     again = foamshear(*args, cwd=tmp_path)

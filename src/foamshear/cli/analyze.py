@@ -308,12 +308,16 @@ def analyze(
         try:
             lp = LocalPhase(quantity=local.quantity).compute(ds)
             tp = TotalPhase().compute(lp)
-            vp = VelocityProfile(normalize=profile_cfg.normalize).compute(ds)
         except ValueError as exc:
             raise BadInput(
                 "RUN_DIRS", f"run {label}: {exc}", "oscillatory or steady runs"
             ) from None
         row: dict[str, Any] = {"run": label, "protocol": "oscillatory", **tp.to_dict()}
+        vp: VelocityProfile | None = None
+        try:  # a run may have no peak instant to measure (one cycle from rest)
+            vp = VelocityProfile(normalize=profile_cfg.normalize).compute(ds)
+        except ValueError as exc:
+            row["profile_error"] = str(exc)
         spread = np.asarray(lp.delta_cycle_spread, dtype=float)
         # one measured cycle has no spread between cycles: null, not numpy's all-NaN warning
         finite = spread[np.isfinite(spread)]
@@ -330,7 +334,7 @@ def analyze(
         except ValueError as exc:
             row["moduli_error"] = str(exc)
         summary["runs"].append(row)
-        osc.append({"label": label, "lp": lp, "tp": tp, "vp": vp, "mo": mo})
+        osc.append({"label": label, "lp": lp, "tp": tp, "vp": vp, "mo": mo, "row": row})
     try:
         claim.write_record()
     except OSError as exc:
@@ -342,9 +346,12 @@ def analyze(
     s.start()
     s.note(f"analysing {len(osc)} oscillatory and {len(steady)} steady runs -> {out_dir}")
     for r in osc:
-        per_run = xr.merge(
-            [r["lp"].to_dataset(), r["vp"].to_dataset().drop_vars("y")], compat="override"
-        )
+        if r["vp"] is None:
+            s.note(f"{r['label']}: no velocity profile ({r['row']['profile_error']})")
+        parts = [r["lp"].to_dataset()]
+        if r["vp"] is not None:
+            parts.append(r["vp"].to_dataset().drop_vars("y"))
+        per_run = xr.merge(parts, compat="override")
         per_run.attrs = {
             "run": r["label"],
             "omega": r["lp"].omega,
@@ -368,7 +375,12 @@ def analyze(
         )
         table.to_netcdf(out_dir / "oscillatory.nc", engine="h5netcdf")
         written.append(out_dir / "oscillatory.nc")
-        summary["profile_shape"] = _attempt(lambda: shape.compute([r["vp"] for r in osc]).to_dict())
+        profiles = [r["vp"] for r in osc if r["vp"] is not None]
+        summary["profile_shape"] = (
+            _attempt(lambda: shape.compute(profiles).to_dict())
+            if len(profiles) == len(osc)
+            else {"error": _without_profile(len(osc) - len(profiles), len(osc))}
+        )
         summary["phase_crossover"] = _attempt(
             lambda: crossover.compute(
                 omega, table["Delta"].values, table["Delta_err"].values
@@ -457,20 +469,22 @@ def _figures(
 
     with figure_style():
         if osc:
-            fig, axes = new_figure(1, 1, width=width, height=3.4)
-            for i, r in enumerate(osc):
-                vp = r["vp"]
-                plot_velocity_profile(
-                    vp.y_over_Ly,
-                    vp.profile,
-                    vp.profile_err,
-                    ax=axes[0, 0],
-                    label=f"ω = {vp.omega:.3g}",
-                    marker=MARKERS[i % len(MARKERS)],
-                    line=True,
-                )
-            outside_legend(axes[0, 0])
-            paths += save_figure(fig, out_dir / "velocity_profiles")
+            with_profile = [r for r in osc if r["vp"] is not None]
+            if with_profile:
+                fig, axes = new_figure(1, 1, width=width, height=3.4)
+                for i, r in enumerate(with_profile):
+                    vp = r["vp"]
+                    plot_velocity_profile(
+                        vp.y_over_Ly,
+                        vp.profile,
+                        vp.profile_err,
+                        ax=axes[0, 0],
+                        label=f"ω = {vp.omega:.3g}",
+                        marker=MARKERS[i % len(MARKERS)],
+                        line=True,
+                    )
+                outside_legend(axes[0, 0])
+                paths += save_figure(fig, out_dir / "velocity_profiles")
             fig, axes = new_figure(1, 1, width=width, height=3.4)
             for r in osc:
                 lp = r["lp"]
@@ -511,6 +525,12 @@ def _figures(
             flow.plot(ax=axes[0, 0])
             paths += save_figure(fig, out_dir / "flow_curve")
     return paths
+
+
+def _without_profile(k: int, n: int) -> str:
+    if n == 1:
+        return "the run has no velocity profile"
+    return f"{k} of {n} runs {'has' if k == 1 else 'have'} no velocity profile"
 
 
 def _number(x: Any) -> str:

@@ -592,11 +592,11 @@ def _oscillatory(
             k = _checkpoint_count(ckpt, "cycle")
             if k == 0:
                 return (
-                    f"interrupted at cycle 0 of {n_cycles}, before the first checkpoint; "
-                    "run the same command again to start"
+                    f"interrupted in the first of {n_cycles} cycles, before the first "
+                    "checkpoint; run the same command again to start"
                 )
             return (
-                f"interrupted at cycle {k} of {n_cycles}; checkpoint saved; "
+                f"interrupted after {k} of {n_cycles} cycles; checkpoint saved; "
                 "run the same command again to resume"
             )
 
@@ -607,7 +607,7 @@ def _oscillatory(
             f"{cfg.transient_cycles} + {cfg.cycles} cycles -> {output}"
         )
         if start:
-            s.note(f"resuming from the checkpoint at cycle {start} of {n_cycles}")
+            s.note(f"resuming from the checkpoint after {start} of {n_cycles} cycles")
         traj = output / "trajectory.gsd" if trajectory else None
         leg_start = time.perf_counter()  # this command's leg (the run's wall time has every leg)
         try:

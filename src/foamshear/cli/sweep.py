@@ -209,14 +209,12 @@ def run(
         else f"on a LocalCluster of {workers or n_cores} workers"
     )
     held = _checkpointed(st, points)
-    if 0 < complete < len(points) or held:
-        s.note(f"resuming: {complete} of {len(points)} runs are complete in {store}"
-               + (f", {held} resume from their checkpoint" if held else ""))  # fmt: skip
+    resumes = f"; {held} of them resume{'s' if held == 1 else ''} from a checkpoint" if held else ""
+    again = "resuming " if 0 < complete < len(points) or held else ""
     s.note(
-        f"sweep {sweep.name!r}: {len(points)} point{'' if len(points) == 1 else 's'} ({kinds}), "
-        f"{complete} complete in "
-        f"{store}; running "
-        f"{len(points) - complete} {where}"
+        f"{again}sweep {sweep.name!r} ({spec.name}): {len(points)} point"
+        f"{'' if len(points) == 1 else 's'} ({kinds}), {complete} complete in {store}; "
+        f"running {len(points) - complete} {where}{resumes}"
     )
     t0 = time.perf_counter()
     with s.point_progress(sweep.name, len(points) - complete) as update:
