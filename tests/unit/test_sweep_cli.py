@@ -110,7 +110,9 @@ def test_sweep_run_keeps_another_sweeps_table(tmp_path) -> None:
     assert table.read_bytes() == before
     assert sweep(spec_a, "sa").exit_code == 0  # its own table is rewritten
     res = sweep(spec_b, "sa", "--overwrite")
-    assert res.exit_code == 0
+    assert res.exit_code == 0 and "which is the table of another sweep ('a') (--overwrite)" in (
+        res.output
+    )
     with xr.open_dataset(table, engine="h5netcdf") as ds:
         assert ds.attrs["sweep"] == "b"
     # two unnamed sweeps (both "sweep") of one store: told apart by their specification files

@@ -15,7 +15,6 @@ from foamshear.cli._common import (
     LogFile,
     Num,
     OneOf,
-    Overwrite,
     Quiet,
     Session,
     command,
@@ -164,7 +163,16 @@ def run(
             show_default="STORE/sweep.nc",
         ),
     ] = None,
-    overwrite: Overwrite = False,
+    overwrite: Annotated[
+        bool,
+        typer.Option(
+            "--overwrite",
+            help=h(
+                "replace the gathered table even if it is another sweep's or another "
+                "specification's (the store's complete points are kept, not run again)"
+            ),
+        ),
+    ] = False,
     quiet: Quiet = False,
     log_file: LogFile = None,
 ) -> None:
@@ -186,14 +194,13 @@ def run(
     if output is not None:
         file_output(output, what="a NetCDF file name")
     table = output if output is not None else store / "sweep.nc"
-    if table.exists() and not overwrite:
-        why = _not_own_table(table, store, sweep.name, spec)
-        if why:
-            raise BadInput(
-                "--output",
-                f"{str(table)!r} exists and {why}",
-                "a new file, this sweep's own table, or --overwrite",
-            )
+    why = _not_own_table(table, store, sweep.name, spec) if table.exists() else None
+    if why and not overwrite:
+        raise BadInput(
+            "--output",
+            f"{str(table)!r} exists and {why}",
+            "a new file, this sweep's own table, or --overwrite",
+        )
     st = store_for_writing(store)
     s.start()
     interrupted_sweep(s, st.root, points)
@@ -231,6 +238,8 @@ def run(
     ds.attrs["sweep"] = sweep.name
     ds.attrs["spec"] = str(spec.resolve())
     out = output or st.root / "sweep.nc"
+    if why:
+        s.note(f"replacing {str(out)!r}, which {why} (--overwrite)")
     tmp = out.with_name(out.name + ".tmp")
     ds.to_netcdf(tmp, engine="h5netcdf")
     os.replace(tmp, out)
