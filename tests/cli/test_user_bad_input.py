@@ -61,6 +61,11 @@ def test_bad_flag_is_one_line_and_writes_nothing(
     assert list(tmp_path.iterdir()) == [], res
 
 
+def test_a_missing_argument_says_what_it_is(tmp_path: Path) -> None:
+    m = assert_bad_input(foamshear("sweep", "run", cwd=tmp_path), "SPEC")
+    assert m["what"] == "missing" and m["allowed"] == "sweep specification (TOML)"
+
+
 def test_an_unknown_option_is_one_line_too(tmp_path: Path) -> None:
     res = foamshear("pack", "--phii", "0.8", cwd=tmp_path)
     m = assert_bad_input(res, "--phii")

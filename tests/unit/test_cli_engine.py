@@ -81,6 +81,15 @@ def test_toml_errors_name_the_key(tmp_path):
         load_toml(bad)
 
 
+def test_a_config_key_outside_every_table_is_named_as_such(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "c.toml").write_text("omega = 0.1\n")
+    res = runner.invoke(app, ["run", "oscillatory", "--config", "c.toml", "-o", "x"])
+    assert res.exit_code == 2
+    assert "'c.toml' sets omega outside a table (put it in one, e.g. [oscillatory])" in res.output
+    assert not (tmp_path / "x").exists()
+
+
 def test_trajectory_is_written(tmp_path, small_packing):
     import gsd.hoomd
 

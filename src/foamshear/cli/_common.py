@@ -325,7 +325,13 @@ def read_config(path: Path | None) -> dict[str, dict[str, Any]]:
         else:
             tables[name] = value
     for name, value in tables.items():
-        if name not in CONFIG_TABLES or not isinstance(value, dict):
+        if not isinstance(value, dict):  # a key outside every table
+            raise BadInput(
+                "--config",
+                f"{where!r} sets {name} outside a table (put it in one, e.g. [oscillatory])",
+                "tables " + ", ".join(f"[{t}]" for t in CONFIG_TABLES),
+            )
+        if name not in CONFIG_TABLES:
             raise BadInput(
                 "--config",
                 f"{where!r} holds an unknown table [{name}]",
@@ -972,7 +978,8 @@ def _usage_line(exc: click_exceptions.UsageError) -> str:
         what = f"no such option (did you mean {' or '.join(near)}?)" if near else "no such option"
         return BadInput(exc.option_name, what, ", ".join(options) or "none").line
     if isinstance(exc, click_exceptions.MissingParameter) and exc.param is not None:
-        return BadInput(_param_name(exc.param), "missing", "see --help").line
+        helped = getattr(exc.param, "help", None)  # an argument's help says what it is
+        return BadInput(_param_name(exc.param), "missing", helped or "see --help").line
     if isinstance(exc, click_exceptions.BadParameter) and exc.param is not None:
         number = _number_kind(exc.param)
         if number is not None:  # a word where a number goes: say so as `Num.check` does

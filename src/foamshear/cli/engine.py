@@ -490,7 +490,9 @@ def pack(
             )
         s.start()
         s.note(f"{output} already holds this packing; nothing to do (--overwrite makes it again)")
-        s.result(f"{output}: a packing of {cfg.model_dump()}")
+        s.result(
+            f"{output}: a packing of " + ", ".join(f"{k}={v}" for k, v in cfg.model_dump().items())
+        )
         return
     s.start()
     t0 = time.perf_counter()

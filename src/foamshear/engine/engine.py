@@ -120,8 +120,8 @@ def resolve_threads(threads: int | None, n_bubbles: int) -> int:
     if isinstance(threads, bool) or int(threads) != threads or not 1 <= int(threads) <= most:
         raise ParameterError(
             "threads",
-            f"must be an integer from 1 to {most}, numba's thread count (got {threads!r})",
-            f"an integer, 1 ≤ threads ≤ {most} (NUMBA_NUM_THREADS)",
+            f"{threads!r} is out of range",
+            f"an integer from 1 to {most} (numba's thread count, NUMBA_NUM_THREADS)",
         )
     return int(threads)
 
