@@ -84,3 +84,31 @@ def test_a_modulus_error_reaching_zero_is_drawn_upwards_only() -> None:
     assert max(seg[:, 1].max() for seg in bars[1].get_segments()) == pytest.approx(6e-4)
     assert "G'': error ≥ value at 1 ω" in ax.get_legend().get_title().get_text()
     plt.close(ax.figure)
+
+
+def test_log_axes_of_less_than_a_decade_have_short_labels() -> None:
+    """0.03 … 0.1: the labels between the decades are plain numbers, not 3×10⁻² (which ran into
+    each other)."""
+    from foamshear.plotting.analysis import plot_moduli, short_log_labels
+
+    ax = plot_moduli([0.03, 0.1], [0.1, 0.4], [0.12, 0.45])
+    short_log_labels(ax)
+    ax.figure.canvas.draw()
+    labels = [t.get_text() for t in ax.xaxis.get_minorticklabels() if t.get_text()]
+    assert "$\\mathdefault{0.03}$" in labels and "$\\mathdefault{0.04}$" in labels, labels
+    assert not any("times" in t for t in labels), labels
+    plt.close(ax.figure)
+
+
+def test_a_phase_error_reaching_zero_on_a_log_axis_is_drawn_upwards_only() -> None:
+    from foamshear.plotting.analysis import plot_total_phase
+
+    ax = plot_total_phase([0.01, 0.03], [0.1, 0.2], [0.3, 0.05])
+    low = min(seg[:, 1].min() for c in ax.collections for seg in c.get_segments())
+    assert ax.get_yscale() == "log" and low == pytest.approx(0.1)  # the first bar starts at Δ
+    assert "error ≥ Δ at 1 ω" in ax.get_legend().get_title().get_text()
+    plt.close(ax.figure)
+    neg = plot_total_phase([0.01, 0.03], [-0.1, 0.2], [0.3, 0.05])  # symlog: bars as they are
+    assert neg.get_yscale() == "symlog"
+    assert min(seg[:, 1].min() for c in neg.collections for seg in c.get_segments()) < -0.3
+    plt.close(neg.figure)

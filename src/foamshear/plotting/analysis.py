@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 import matplotlib.pyplot as plt
+import matplotlib.ticker as mticker
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
@@ -32,6 +33,7 @@ __all__ = [
     "plot_total_phase",
     "plot_velocity_profile",
     "save_figure",
+    "short_log_labels",
 ]
 
 #: Marker sequence of the paper's figures: squares, circles, up/down triangles, diamonds, ...
@@ -151,11 +153,30 @@ def new_figure(
     return fig, axes
 
 
+class _ShortLogFormatter(mticker.LogFormatterSciNotation):
+    """Matplotlib's log-axis labels, with the ticks between decades as plain numbers (0.03, not
+    3×10⁻²): on an axis of less than a decade the long labels run into each other."""
+
+    def _non_decade_format(self, sign_string: str, base: str, fx: float, usetex: bool) -> str:
+        return rf"$\mathdefault{{{sign_string}{float(base) ** fx:.3g}}}$"
+
+
+def short_log_labels(ax: Axes) -> None:
+    """Give the log axes of ``ax`` that still have matplotlib's default minor labels the plain
+    ones of `_ShortLogFormatter` (`save_figure` does it for every axes)."""
+    for axis in (ax.xaxis, ax.yaxis):
+        if type(axis.get_minor_formatter()) is mticker.LogFormatterSciNotation:
+            axis.set_minor_formatter(_ShortLogFormatter(labelOnlyBase=False))
+
+
 def save_figure(fig: Figure, stem: Path | str) -> list[Path]:
     """Write ``stem``.pdf and ``stem``.png; close the figure; return the two paths.
 
     A stem may contain dots (``profiles_0.03``); a trailing ``.pdf`` or ``.png`` is dropped.
+    The ticks between decades of a log axis are labelled as plain numbers (`short_log_labels`).
     """
+    for ax in fig.axes:
+        short_log_labels(ax)
     stem = Path(stem)
     if stem.suffix in (".pdf", ".png"):
         stem = stem.with_suffix("")
@@ -282,6 +303,8 @@ def plot_total_phase(
     """Δ(ω) on log axes; if any Δ ≤ 0, a symlog Δ axis so that the negative values stay visible.
 
     ``fitted`` (bool per point) marks the points used in a fit; the others are drawn open/grey.
+    On a log Δ axis an error bar that reaches zero is drawn upwards only (and counted in the
+    legend), as in `plot_moduli`.
     """
     ax = axes_or_new(ax)
     w, d = np.asarray(omega, float), np.asarray(Delta, float)
@@ -290,10 +313,14 @@ def plot_total_phase(
         err = None
     use = np.ones(w.shape, bool) if fitted is None else np.asarray(fitted, bool)
     pos = d > 0
+    bars: np.ndarray | None = None if err is None else np.vstack([err, err])
+    n_zero = 0
+    if err is not None and np.all(pos):  # a log Δ axis: no bar below zero
+        bars, n_zero = _upward_where_nonpositive(d, err)
 
     def draw(sel: np.ndarray, **style: object) -> None:
         if np.any(sel):
-            ax.errorbar(w[sel], d[sel], yerr=None if err is None else err[sel], fmt=marker,
+            ax.errorbar(w[sel], d[sel], yerr=None if bars is None else bars[:, sel], fmt=marker,
                         capsize=1.5, **style)  # type: ignore[arg-type]  # fmt: skip
 
     draw(pos & use, label=label)
@@ -307,8 +334,10 @@ def plot_total_phase(
         ax.set_yscale("log")
     ax.set_xlabel(r"$\omega$ ($\tau^{-1}$)")
     ax.set_ylabel(r"$\Delta$ (rad)")
-    if label or np.any(~pos) or np.any(~use):
-        ax.legend()
+    if label or np.any(~pos) or np.any(~use) or n_zero:
+        title = f"error ≥ Δ at {n_zero} ω (lower bar not drawn)" if n_zero else None
+        handles, labels = ax.get_legend_handles_labels()
+        ax.legend(handles, labels, title=title, title_fontsize=7)
     return ax
 
 
@@ -394,6 +423,14 @@ def plot_flow_curve(
     return ax
 
 
+def _upward_where_nonpositive(v: np.ndarray, e: np.ndarray) -> tuple[np.ndarray, int]:
+    """Error bars ``e`` of positive values ``v`` for a log axis: (2, N) lower and upper bars,
+    the lower one left out where it would reach zero or below (a log axis runs it to the
+    bottom of the plot); and how many were left out."""
+    reaches_zero = e >= v
+    return np.vstack([np.where(reaches_zero, 0.0, e), e]), int(np.count_nonzero(reaches_zero))
+
+
 def plot_moduli(
     omega: ArrayLike,
     G_storage: ArrayLike,
@@ -418,12 +455,9 @@ def plot_moduli(
         pos = v > 0
         yerr = None
         if errs is not None:
-            e = np.asarray(errs, float)[pos]
-            reaches_zero = e >= v[pos]
-            yerr = np.vstack([np.where(reaches_zero, 0.0, e), e])
-            if np.any(reaches_zero):
-                hidden.append(f"{name}: error ≥ value at {np.count_nonzero(reaches_zero)} ω "
-                              "(lower bar not drawn)")  # fmt: skip
+            yerr, n_zero = _upward_where_nonpositive(v[pos], np.asarray(errs, float)[pos])
+            if n_zero:
+                hidden.append(f"{name}: error ≥ value at {n_zero} ω (lower bar not drawn)")
         ax.errorbar(w[pos], v[pos], yerr=yerr, fmt=mk + "-", capsize=1.5,
                     mfc="none" if mk == "s" else None, label=f"${name}$")  # fmt: skip
         if np.any(~pos):
