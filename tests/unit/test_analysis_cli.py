@@ -124,3 +124,23 @@ def test_analyze_bad_options_and_missing_runs(
     (tmp_path / "bad" / "run.nc").write_text("not netcdf")
     bad = runner.invoke(app, ["analyze", str(tmp_path / "bad")])
     assert bad.exit_code == 2 and "not a readable run" in bad.output
+
+
+def test_overwrite_leaves_no_file_of_the_earlier_analysis(tmp_path: Path) -> None:
+    """Three runs analysed, then two with --overwrite: only the second analysis's files stay
+    (and a file of the user's)."""
+    from foamshear.cli import app
+
+    dirs = _write_runs(tmp_path / "runs", n_osc=3, n_steady=0)
+    out = tmp_path / "out"
+    assert runner.invoke(app, ["analyze", *map(str, dirs), "--out", str(out)]).exit_code == 0
+    first = {p.name for p in out.iterdir()}
+    assert {"osc_02_analysis.nc", "total_phase.png", "profile_shape.png"} <= first
+    (out / "notes.txt").write_text("mine")
+    res = runner.invoke(app, ["analyze", *map(str, dirs[:2]), "--out", str(out), "--overwrite"])
+    assert res.exit_code == 0, res.output
+    written = {Path(line.split("wrote ", 1)[1]).name for line in res.output.splitlines()
+               if line.startswith("wrote ")}  # fmt: skip
+    assert {p.name for p in out.iterdir()} == written | {"command.json", "summary.json",
+                                                         "notes.txt"}  # fmt: skip
+    assert "osc_02_analysis.nc" not in written

@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING, Annotated, Any, Literal, cast
 import typer
 
 from foamshear.cli._common import (
+    RECORD,
     BadInput,
     Bool,
     LogFile,
@@ -71,6 +72,10 @@ RULES: dict[str, Rule] = {
 
 #: The analysis's summary, written last: an output folder holding it holds a finished analysis.
 SUMMARY = "summary.json"
+
+#: The figures `analyze` may write (each as .pdf and .png).
+FIGURES = ("velocity_profiles", "local_phase", "total_phase", "profile_shape", "moduli",
+           "flow_curve")  # fmt: skip
 
 
 def _load(path: Path) -> xr.Dataset:
@@ -335,6 +340,7 @@ def analyze(
             row["moduli_error"] = str(exc)
         summary["runs"].append(row)
         osc.append({"label": label, "lp": lp, "tp": tp, "vp": vp, "mo": mo, "row": row})
+    stale = _previous_analysis(out_dir) if claim.state == "overwrite" else []
     try:
         claim.write_record()
     except OSError as exc:
@@ -344,6 +350,8 @@ def analyze(
             "a folder that can be written",
         ) from None
     s.start()
+    for path in stale:  # --overwrite: the earlier analysis's files, none left beside the new
+        path.unlink(missing_ok=True)
     s.note(f"analysing {len(osc)} oscillatory and {len(steady)} steady runs -> {out_dir}")
     for r in osc:
         if r["vp"] is None:
@@ -415,6 +423,22 @@ def analyze(
     os.replace(tmp, summary_path)
     written.append(summary_path)
     _report(s, summary, written)
+
+
+def _previous_analysis(output: Path) -> list[Path]:
+    """The files of an earlier `analyze` in ``output`` (its record says so): the summary, the
+    tables, the figures, and the per-run tables of the runs its summary lists."""
+    try:
+        record = json.loads((output / RECORD).read_text())
+    except (OSError, ValueError):
+        return []
+    if not isinstance(record, dict) or record.get("command") != "analyze":
+        return []
+    runs = (_finished(output) or {}).get("runs", [])
+    names = [f"{r['run']}_analysis.nc" for r in runs if isinstance(r, dict) and "run" in r]
+    names += [SUMMARY, "oscillatory.nc", "flow_curve.nc"]
+    names += [f"{stem}{ext}" for stem in FIGURES for ext in (".pdf", ".png")]
+    return [output / n for n in names if (output / n).is_file()]
 
 
 def _finished(output: Path) -> dict[str, Any] | None:
