@@ -597,6 +597,8 @@ def claim_folder(
     if overwrite:
         return Claim(path, command, params, "overwrite")
     names = sorted(p.name for p in path.iterdir())
+    if (path / "store.json").is_file():  # a store has no command record of its own
+        raise BadInput(parameter, f"{str(path)!r} is a sweep store", allowed)
     listed = ", ".join(names[:4]) + (", ..." if len(names) > 4 else "")
     raise BadInput(
         parameter, f"{str(path)!r} holds files foamshear did not write ({listed})", allowed

@@ -134,9 +134,9 @@ def _apart(output: Path, run_dirs: list[Path]) -> None:
     summary.json and command.json would replace the run's own."""
     out = output.resolve()
     for p in run_dirs:
-        if not p.exists():
-            continue  # reported as RUN_DIRS by `_load`
         run = _folder(p)
+        if not p.exists() or (p.is_dir() and not (run / "run.nc").is_file()):
+            continue  # not a run: reported as RUN_DIRS by `_load`
         if out == run:
             where = "is the run folder"
         elif out.is_relative_to(run):
