@@ -26,7 +26,7 @@ TINY = {
     "n_total": 80,
     "phi": 0.86,
     "damping": 2.0,
-    "oscillatory": {"omega": [0.2, 0.4], "cycles": 1, "transient_cycles": 0, "n_phase": 16},
+    "oscillatory": {"omega": [0.2, 0.4], "cycles": 2, "transient_cycles": 0, "n_phase": 16},
 }
 
 
@@ -196,6 +196,7 @@ def test_collect_indexes_by_the_swept_parameters(done_sweep) -> None:
     got = float(ds["Delta"].sel(phi=p.packing.phi, omega=p.run.omega))
     assert got == a["total_phase"]["Delta"]
     prof = ds["profile"].sel(phi=p.packing.phi, omega=p.run.omega).values
+    assert np.isfinite(a["profile"]["profile"]).all()  # the second cycle's peak: measured
     assert np.allclose(prof[np.isfinite(prof)], a["profile"]["profile"])
 
 
@@ -293,3 +294,17 @@ def test_a_task_broken_by_the_shutdown_leaves_its_point_missing_not_failed(tmp_p
     assert store.status(point.key) == "missing" and store.error(point.key) is None
     r = run_task(str(store.root), point.params())  # the same failure, not shutting down
     assert r["status"] == "failed" and store.status(point.key) == "failed"
+
+
+def test_a_record_of_one_cycle_from_rest_keeps_its_phase_and_says_why_no_profile() -> None:
+    """Its only peak instant is t = 0 (the packing at rest): Δ is measured, the profile is NaN
+    with the reason, so that a sweep's table still holds the point."""
+    from foamshear import make_packing, simulate_oscillatory
+    from foamshear.workflow.tasks import analyse_run
+
+    run = simulate_oscillatory(make_packing(n_total=80, seed=5), omega=0.4, cycles=1,
+                               transient_cycles=0, n_phase=16)  # fmt: skip
+    a = analyse_run(run.dataset)
+    assert "error" not in a and np.isfinite(a["total_phase"]["Delta"])
+    assert np.isnan(a["profile"]["profile"]).all() and "t = 0" in a["profile"]["error"]
+    assert len(a["profile"]["y_over_Ly"]) == len(a["profile"]["profile"])

@@ -465,23 +465,46 @@ def _packing_columns(analysis: dict[str, Any], provenance: dict[str, Any]) -> di
 
 
 # -- oscillatory and steady runs -----------------------------------------------------------------
+def _profile_record(ds: xr.Dataset) -> dict[str, Any]:
+    """The normalised `~foamshear.analysis.VelocityProfile` of an oscillatory run, JSON-ready;
+    where the run measures none (one cycle from rest) the same keys, NaN, and its ``error``."""
+    from foamshear.analysis import VelocityProfile
+
+    try:
+        vp = VelocityProfile().compute(ds)
+    except ValueError as exc:
+        y = np.asarray(ds["y"].values, float)
+        nan = [math.nan] * y.size
+        return {"y": y.tolist(), "y_over_Ly": (y / float(ds.attrs["Ly"])).tolist(),
+                "profile": nan, "profile_err": nan, "vx": nan, "vx_err": nan,
+                "error": str(exc)}  # fmt: skip
+    return {
+        "y": vp.y.tolist(),
+        "y_over_Ly": vp.y_over_Ly.tolist(),
+        "profile": vp.profile.tolist(),
+        "profile_err": vp.profile_err.tolist(),
+        "vx": vp.vx.tolist(),
+        "vx_err": vp.vx_err.tolist(),
+    }
+
+
 def analyse_run(ds: xr.Dataset) -> dict[str, Any]:
     """The per-record analysis (JSON-ready) of an oscillatory or steady run dataset.
 
     Oscillatory: `~foamshear.analysis.TotalPhase` (Δ, δ(bottom bin), errors in rad),
-    `LocalPhase` δ(y) and the normalised `VelocityProfile`, T1 events.  Steady: the mean wall
+    `LocalPhase` δ(y) and the normalised `VelocityProfile` (NaN, with its ``error``, for a run
+    that measures none), T1 events.  Steady: the mean wall
     shear stress [ε/σ²] after the transient of `~foamshear.analysis.FlowCurve`'s rule and its
     block-average error.  An analysis that fails is recorded as ``{"error": ...}`` (the run
     itself stays valid).
     """
-    from foamshear.analysis import FlowCurve, TotalPhase, VelocityProfile, block_average
+    from foamshear.analysis import FlowCurve, TotalPhase, block_average
 
     out: dict[str, Any] = {"protocol": ds.attrs.get("protocol")}
     try:
         if ds.attrs.get("protocol") == "oscillatory":
             tp = TotalPhase().compute(ds)
             lp = tp.local_phase
-            vp = VelocityProfile().compute(ds)
             out["total_phase"] = tp.to_dict()
             out["local_phase"] = {
                 "y": lp.y.tolist(),
@@ -489,14 +512,7 @@ def analyse_run(ds: xr.Dataset) -> dict[str, Any]:
                 "delta_err": lp.delta_err.tolist(),
                 "delta_cycle_spread": lp.delta_cycle_spread.tolist(),
             }
-            out["profile"] = {
-                "y": vp.y.tolist(),
-                "y_over_Ly": vp.y_over_Ly.tolist(),
-                "profile": vp.profile.tolist(),
-                "profile_err": vp.profile_err.tolist(),
-                "vx": vp.vx.tolist(),
-                "vx_err": vp.vx_err.tolist(),
-            }
+            out["profile"] = _profile_record(ds)
             out["t1_events"] = int(ds["t1_events"].sum())
         else:
             fc = FlowCurve()
