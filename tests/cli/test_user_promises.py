@@ -256,7 +256,8 @@ def test_analyze_again_reports_and_skips_and_overwrite_redoes(
     assert first.returncode == 0, first
     # one cycle from rest: its only peak instant is t = 0, so no profile, and it says so
     assert "run1: no velocity profile (" in first.stderr, first
-    assert "profile_shape: not computed (the run has no velocity profile)" in first.stdout, first
+    across = "profile_shape: not computed (they need oscillatory runs at two frequencies or more)"
+    assert across in first.stdout, first
     before = _mtimes(tmp_path / "ana")
     assert "summary.json" in before and "run1_analysis.nc" in before
     again = foamshear(*args, cwd=tmp_path)

@@ -144,3 +144,15 @@ def test_overwrite_leaves_no_file_of_the_earlier_analysis(tmp_path: Path) -> Non
     assert {p.name for p in out.iterdir()} == written | {"command.json", "summary.json",
                                                          "notes.txt"}  # fmt: skip
     assert "osc_02_analysis.nc" not in written
+
+
+def test_the_scans_across_omega_say_why_they_cannot_be_made() -> None:
+    from foamshear.cli.analyze import _across_frequencies, _without_profile
+
+    assert _across_frequencies([0.03]) == "they need oscillatory runs at two frequencies or more"
+    assert _across_frequencies([0.03, 0.1, 0.03]) == (
+        "two runs at omega = 0.03: give each frequency once"
+    )
+    assert _across_frequencies([0.03, 0.1]) is None
+    assert _without_profile(1, 3) == "1 of 3 runs has no velocity profile"
+    assert _without_profile(2, 3) == "2 of 3 runs have no velocity profile"

@@ -384,15 +384,22 @@ def analyze(
         table.to_netcdf(out_dir / "oscillatory.nc", engine="h5netcdf")
         written.append(out_dir / "oscillatory.nc")
         profiles = [r["vp"] for r in osc if r["vp"] is not None]
+        across = _across_frequencies(omega)  # why the ω scans cannot be made, if they cannot
         summary["profile_shape"] = (
-            _attempt(lambda: shape.compute(profiles).to_dict())
+            {"error": across}
+            if across
+            else _attempt(lambda: shape.compute(profiles).to_dict())
             if len(profiles) == len(osc)
             else {"error": _without_profile(len(osc) - len(profiles), len(osc))}
         )
-        summary["phase_crossover"] = _attempt(
-            lambda: crossover.compute(
-                omega, table["Delta"].values, table["Delta_err"].values
-            ).to_dict()
+        summary["phase_crossover"] = (
+            {"error": across}
+            if across
+            else _attempt(
+                lambda: crossover.compute(
+                    omega, table["Delta"].values, table["Delta_err"].values
+                ).to_dict()
+            )
         )
     if steady:
         summary["flow_curve"] = _attempt(lambda: flow.compute(steady).to_dict())
@@ -549,6 +556,19 @@ def _figures(
             flow.plot(ax=axes[0, 0])
             paths += save_figure(fig, out_dir / "flow_curve")
     return paths
+
+
+def _across_frequencies(omega: Any) -> str | None:
+    """Why the analyses across ω (the profile shape, the phase crossover) cannot be made from
+    runs at the frequencies ``omega`` (array_like) [1/τ], or None."""
+    if len(omega) < 2:
+        return "they need oscillatory runs at two frequencies or more"
+    seen: set[float] = set()
+    for w in map(float, omega):
+        if w in seen:
+            return f"two runs at omega = {w:g}: give each frequency once"
+        seen.add(w)
+    return None
 
 
 def _without_profile(k: int, n: int) -> str:

@@ -605,7 +605,8 @@ def _oscillatory(
         s.where = where
         s.note(
             f"oscillatory shear of {pk.n_total} bubbles: omega={cfg.omega:g} [1/τ], "
-            f"A={cfg.amplitude:g} [σ], b*={cfg.damping:g} ({cfg.damping_law}), "
+            f"A={cfg.amplitude:g} [σ] (strain amplitude A/L_y={cfg.amplitude / pk.ly:.3g}), "
+            f"b*={cfg.damping:g} ({cfg.damping_law}), "
             f"{cfg.transient_cycles} + {cfg.cycles} cycles -> {output}"
         )
         if start:
