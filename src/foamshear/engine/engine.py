@@ -126,6 +126,16 @@ def resolve_threads(threads: int | None, n_bubbles: int) -> int:
     return int(threads)
 
 
+def _kernels_of(blocked: bool, integrator: str) -> tuple[Any, Any, Any, Any, Any]:
+    """The kernels of an engine: integrator, list build, forces, observe and sample, threaded
+    (``blocked``, `foamshear._kernels.blocked`) or serial."""
+    gear = integrator == "gear"
+    if blocked:
+        advance = advance_gear5_blocked if gear else advance_verlet_blocked
+        return advance, build_pairs_blocked, compute_forces_blocked, observe_blocked, sample_blocked
+    return advance_gear5 if gear else advance_verlet, build_pairs, compute_forces, observe, sample
+
+
 def kernels_cached(threads: int | None, n_bubbles: int, integrator: str) -> bool:
     """Whether numba's cache of this build holds every kernel that a run of an engine of
     ``threads`` (`resolve_threads`) on ``n_bubbles`` calls: its integrator, list build, and
@@ -133,13 +143,10 @@ def kernels_cached(threads: int | None, n_bubbles: int, integrator: str) -> bool
     compile the missing ones (a minute or more), later runs load them."""
     from foamshear._kernels._cache import cache_dir
 
-    if resolve_threads(threads, n_bubbles) != 1:
-        advance = advance_gear5_blocked if integrator == "gear" else advance_verlet_blocked
-        kernels = (advance, build_pairs_blocked, observe_blocked, sample_blocked)
-    else:
-        advance = advance_gear5 if integrator == "gear" else advance_verlet
-        kernels = (advance, build_pairs, observe, sample)
-    for kernel in kernels:
+    advance, build, _, observe_, sample_ = _kernels_of(
+        resolve_threads(threads, n_bubbles) != 1, integrator
+    )
+    for kernel in (advance, build, observe_, sample_):  # compute_forces: compiled with observe
         fn = kernel.py_func  # numba's index file: <module>.<function>-<line>.py3XX.nbi
         name = f"{fn.__module__.rsplit('.', 1)[-1]}.{fn.__name__}"
         if not any(cache_dir().glob(f"*/{name}-*.nbi")):
@@ -447,19 +454,9 @@ class Engine:
         self._damping_law = run.damping_law
         self._mass = float(run.mass)
         self._integrator = run.integrator
-        if self._blocked:
-            gear = run.integrator == "gear"
-            self._kernel = advance_gear5_blocked if gear else advance_verlet_blocked
-            self._build, self._forces = build_pairs_blocked, compute_forces_blocked
-            self._observe, self._sample = observe_blocked, sample_blocked
-        else:
-            self._kernel = advance_gear5 if run.integrator == "gear" else advance_verlet
-            self._build, self._forces, self._observe, self._sample = (
-                build_pairs,
-                compute_forces,
-                observe,
-                sample,
-            )
+        self._kernel, self._build, self._forces, self._observe, self._sample = _kernels_of(
+            self._blocked, run.integrator
+        )
         self.step = 0
         self._observers: list[Observer] = []
         self._version = 0  # counts attach and detach calls
