@@ -27,10 +27,19 @@ from foamshear.analysis import _base
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-__all__ = ["PhaseCrossover", "broken_power_law"]
+__all__ = ["PhaseCrossover", "broken_power_law", "undetermined"]
 
 Uncertainty = Literal["covariance", "bootstrap"]
 Form = Literal["smooth", "sharp"]
+
+
+def undetermined(value: float, err: float, bracketed: bool = True) -> str:
+    """Why a fitted value is not determined, or "" if it is: "not bracketed" (fewer than two
+    fitted points on a side of ω_p, `PhaseCrossover.bracketed`), else "undetermined" where its
+    error is as large as the value or not finite."""
+    if not bracketed:
+        return "not bracketed"
+    return "" if err < abs(value) else "undetermined"
 
 
 def broken_power_law(
@@ -541,11 +550,5 @@ class PhaseCrossover(_base._Compute):
             curve=curve,
             fitted=used,
             ax=ax,
-            omega_p_note=(
-                "not bracketed"
-                if not self.bracketed
-                else "undetermined"
-                if not self.omega_p_err < abs(self.omega_p)
-                else ""
-            ),
+            omega_p_note=undetermined(self.omega_p, self.omega_p_err, self.bracketed),
         )

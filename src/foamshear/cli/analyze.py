@@ -581,15 +581,19 @@ def _number(x: Any) -> str:
     return f"{x:.4g}" if isinstance(x, float) else str(x)
 
 
-def _estimate(part: dict[str, Any], name: str, why: str | None = None) -> str:
-    """``name = value ± error`` of a fit result, or why it is not determined: ``why`` given, or
-    an error as large as the value (the figure's rule)."""
+def _estimate(part: dict[str, Any], name: str) -> str:
+    """``name = value ± error`` of a phase-crossover result, or why it is not determined (the
+    figure's rule, `~foamshear.analysis.crossovers.undetermined`)."""
+    from foamshear.analysis.crossovers import undetermined
+
     value, err = part.get(name), part.get(f"{name}_err")
-    if value is None or why:
-        return f"{name} not determined ({why or 'no value'})"
+    if value is None:
+        return f"{name} not determined (no value)"
+    if not part.get("bracketed", True):
+        return f"{name} not determined (fewer than two points on a side of it)"
     if err is None:
         return f"{name} = {_number(value)}"
-    if not abs(err) < abs(value):
+    if undetermined(value, abs(err)):
         return f"{name} not determined ({_number(value)} ± {_number(err)})"
     return f"{name} = {_number(value)} ± {_number(err)}"
 
@@ -601,8 +605,7 @@ def _summary_items(key: str, part: dict[str, Any]) -> list[str]:
                 else f"{n} {part.get(f'{n}_status', 'not determined')}"
                 for n in ("omega_nl", "omega_d")]  # fmt: skip
     if key == "phase_crossover":
-        why = None if part.get("bracketed", True) else "fewer than two points on a side of it"
-        return [_estimate(part, "omega_p", why), _estimate(part, "n", why),
+        return [_estimate(part, "omega_p"), _estimate(part, "n"),
                 f"n_dropped = {part.get('n_dropped')}"]  # fmt: skip
     return [f"{n} = {_number(part.get(n))}" for n in ("gamma_dot_c", "omega_c", "power_law_alpha")]
 
