@@ -31,6 +31,12 @@ __all__ = ["ProfileShape", "VelocityProfile"]
 Normalize = Literal["drive", "top_bin", "none"]
 
 
+def _at_rest(t: NDArray[np.float64], vx: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Which rows of ``vx`` (time or cycle, bin) at the instants ``t`` [τ] are the start from
+    rest: t = 0 and every v_x exactly 0 (a run's first sample, by construction)."""
+    return (t == 0.0) & np.all(vx == 0.0, axis=1)
+
+
 class VelocityProfile(_base._Compute):
     """Cycle-averaged v_x(y) at t = 2πp/ω, normalised by the moving wall.
 
@@ -74,7 +80,7 @@ class VelocityProfile(_base._Compute):
             if "cycle" in data["vx_peak"].dims and "t_cycle" in data.coords:
                 # a run with no transient cycle: its first peak instant is t = 0, the packing at
                 # rest (every v_x exactly 0 by construction), which measures nothing
-                rest = (data["t_cycle"].values == 0.0) & np.all(vx == 0.0, axis=1)
+                rest = _at_rest(data["t_cycle"].values, vx)
                 if np.all(rest):
                     raise ValueError(
                         f"{what}: the only peak instant measured is t = 0, the packing at rest "
@@ -86,8 +92,7 @@ class VelocityProfile(_base._Compute):
             _base.require_variables(data, ["vx", "time"], what)
             phase = np.mod(omega * data["time"].values / (2 * math.pi) + 0.5, 1.0) - 0.5
             all_vx = data["vx"].transpose("time", ...).values
-            at_rest = (data["time"].values == 0.0) & np.all(all_vx == 0.0, axis=1)
-            sel = (np.abs(phase) < 1e-6) & ~at_rest
+            sel = (np.abs(phase) < 1e-6) & ~_at_rest(data["time"].values, all_vx)
             if not np.any(sel):
                 raise ValueError(f"{what}: no vx_peak and no vx sample at t = 2πp/ω > 0")
             vx = all_vx[sel]

@@ -385,22 +385,20 @@ def analyze(
         written.append(out_dir / "oscillatory.nc")
         profiles = [r["vp"] for r in osc if r["vp"] is not None]
         across = _across_frequencies(omega)  # why the ω scans cannot be made, if they cannot
-        summary["profile_shape"] = (
-            {"error": across}
-            if across
-            else _attempt(lambda: shape.compute(profiles).to_dict())
-            if len(profiles) == len(osc)
-            else {"error": _without_profile(len(osc) - len(profiles), len(osc))}
-        )
-        summary["phase_crossover"] = (
-            {"error": across}
-            if across
-            else _attempt(
+        if across:
+            summary["profile_shape"] = {"error": across}
+            summary["phase_crossover"] = {"error": across}
+        else:
+            summary["profile_shape"] = (
+                _attempt(lambda: shape.compute(profiles).to_dict())
+                if len(profiles) == len(osc)
+                else {"error": _without_profile(len(osc) - len(profiles), len(osc))}
+            )
+            summary["phase_crossover"] = _attempt(
                 lambda: crossover.compute(
                     omega, table["Delta"].values, table["Delta_err"].values
                 ).to_dict()
             )
-        )
     if steady:
         summary["flow_curve"] = _attempt(lambda: flow.compute(steady).to_dict())
         if flow.computed:
